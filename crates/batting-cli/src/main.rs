@@ -1,0 +1,102 @@
+//! `batting`: the command-line face of the `batting` library. Thin: parse, call, print.
+//!
+//! Exit codes: 0 success (planned), 3 no feasible plan, 2 bad input (one line on stderr).
+
+mod bench;
+mod input;
+mod report;
+
+use clap::{Parser, Subcommand};
+use std::io::Read;
+use std::process::ExitCode;
+
+/// Plan, simulate and evaluate a 2-link arm batting a flying object to a target (2D).
+#[derive(Parser)]
+#[command(name = "batting", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan the minimum-energy batting of a scenario (Algorithm 1 with a known throw).
+    Plan {
+        /// A built-in scenario name (see `batting scenarios`) or a .toml/.json file.
+        #[arg(long, default_value = "paper-ellipse")]
+        scenario: String,
+        /// Print JSON instead of a summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Compute one impact read as JSON from standard input.
+    Impact {
+        /// Print JSON (the only format; kept for symmetry with the other commands).
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the built-in scenarios.
+    Scenarios,
+    /// Measure warm planning latency per built-in scenario.
+    Bench {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Runs per scenario.
+        #[arg(long, default_value_t = 200)]
+        runs: usize,
+    },
+}
+
+/// Exit code for bad input.
+const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code for "no feasible plan".
+const EXIT_INFEASIBLE: u8 = 3;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_BAD_INPUT)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<u8, batting::BattingError> {
+    match cli.command {
+        Command::Plan { scenario, json } => {
+            let scenario = input::load_scenario(&scenario)?;
+            let outcome = scenario.plan();
+            let planned = matches!(outcome, batting::planner::PlanOutcome::Planned(_));
+            if json {
+                println!("{}", report::plan_json(&scenario, &outcome));
+            } else {
+                print!("{}", report::plan_text(&scenario, &outcome));
+            }
+            Ok(if planned { 0 } else { EXIT_INFEASIBLE })
+        }
+        Command::Impact { json: _ } => {
+            let mut text = String::new();
+            std::io::stdin()
+                .read_to_string(&mut text)
+                .map_err(|e| batting::BattingError::Parse(format!("cannot read standard input: {e}")))?;
+            let case = batting::case::ImpactCase::from_json(&text)?;
+            let out = case.solve()?;
+            let j = batting::case::outcome_json(case.impact_model, &out);
+            println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
+            Ok(0)
+        }
+        Command::Scenarios => {
+            for b in batting::scenario::BUILTINS.iter() {
+                println!("{:<14} {}", b.name, b.description);
+            }
+            Ok(0)
+        }
+        Command::Bench { json, runs } => {
+            bench::run(json, runs.max(1));
+            Ok(0)
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! Printing plans: the JSON contract and a summary for people.
+
+use batting::planner::PlanOutcome;
+use batting::scenario::Scenario;
+use std::fmt::Write;
+
+/// `batting plan --json`.
+pub fn plan_json(scenario: &Scenario, outcome: &PlanOutcome) -> String {
+    let mut j = match outcome {
+        PlanOutcome::Planned(plan) => plan.to_json(),
+        PlanOutcome::Infeasible(inf) => inf.to_json(&scenario.problem),
+    };
+    j["scenario"] = serde_json::json!(scenario.name);
+    j["target"] = serde_json::json!([scenario.problem.target.x, scenario.problem.target.y]);
+    serde_json::to_string_pretty(&j).unwrap_or_default()
+}
+
+/// `batting plan`.
+pub fn plan_text(scenario: &Scenario, outcome: &PlanOutcome) -> String {
+    let mut s = String::new();
+    let p = &scenario.problem;
+    let _ = writeln!(
+        s,
+        "scenario {}: {} object, e = {}, target ({:.3}, {:.3}), impact model {}, energy model {}",
+        scenario.name,
+        p.object.shape.kind(),
+        p.restitution,
+        p.target.x,
+        p.target.y,
+        p.settings.impact_model.name(),
+        p.settings.energy_model.name()
+    );
+    match outcome {
+        PlanOutcome::Infeasible(inf) => {
+            let _ = writeln!(s, "no feasible plan: {}", inf.summary);
+            let _ = writeln!(s, "candidates removed per constraint (over {} hit times in reach):", inf.hit_times_in_reach);
+            for st in batting::planner::Stage::ALL {
+                let _ = writeln!(s, "  {:<22} {}", st.key(), inf.counts.counts[st as usize]);
+            }
+        }
+        PlanOutcome::Planned(plan) => {
+            let o = &plan.object_at_impact;
+            let i = &plan.impact;
+            let _ = writeln!(s, "hit time            {:.4} s   (swing starts {:.4} s)", plan.hit_time, plan.motion_start_time);
+            let _ = writeln!(
+                s,
+                "object at impact    position ({:.4}, {:.4}) m, angle {:.3} rad, velocity ({:.3}, {:.3}) m/s, spin {:.3} rad/s",
+                o.position.x, o.position.y, o.angle, o.velocity.x, o.velocity.y, o.angular_velocity
+            );
+            let _ = writeln!(
+                s,
+                "arm at impact       θ = ({:.4}, {:.4}) rad, θ̇ = ({:.4}, {:.4}) rad/s",
+                plan.theta[0], plan.theta[1], plan.theta_dot[0], plan.theta_dot[1]
+            );
+            let _ = writeln!(
+                s,
+                "swing               τ = {:.4} s, τ1 = {:.4} s, τ2 = {:.4} s, θ̈ = ({:.3}, {:.3}) rad/s²",
+                plan.timing.tau, plan.timing.tau1, plan.timing.tau2, plan.timing.accelerations[0], plan.timing.accelerations[1]
+            );
+            let _ = writeln!(
+                s,
+                "contact             point ({:.4}, {:.4}) m, normal ({:.4}, {:.4}), a = {:.4} m, face {:+}",
+                plan.contact_point.x, plan.contact_point.y, plan.contact_normal.x, plan.contact_normal.y, plan.bat_distance, plan.face.sign() as i32
+            );
+            let _ = writeln!(
+                s,
+                "impact              impulse {:.5} N·s, v_n {:.4} → {:.4} m/s",
+                i.normal.impulse, i.normal.normal_velocity_before, i.normal.normal_velocity_after
+            );
+            let _ = writeln!(
+                s,
+                "object after        velocity ({:.4}, {:.4}) m/s, spin {:.3} rad/s",
+                i.object_velocity.x, i.object_velocity.y, i.object_angular_velocity
+            );
+            if let Some(td) = i.arm_theta_dot {
+                let _ = writeln!(s, "arm after           θ̇ = ({:.4}, {:.4}) rad/s", td[0], td[1]);
+            }
+            let _ = writeln!(
+                s,
+                "arrival             {:.4} s, closest approach {:.2e} m from the target",
+                plan.arrival_time, plan.miss_distance
+            );
+            let _ = writeln!(s, "energy              {:.4} J ({})", plan.energy, plan.energy_model.name());
+            let _ = writeln!(
+                s,
+                "feasible states     {} at this hit time ({} hit times scanned)",
+                plan.counts.feasible(),
+                plan.hit_times_scanned
+            );
+        }
+    }
+    s
+}

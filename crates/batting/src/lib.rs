@@ -1,0 +1,46 @@
+//! # batting
+//!
+//! Plan, simulate and evaluate a two-link robot arm batting a flying planar object to a
+//! target, after *"Batting Flying Objects to the Target in 2D"* (the spec, in
+//! `shared/paper/batting-flying-objects-2d.md`) with the corrections of `shared/paper/NOTES.md`.
+//!
+//! **Units.** SI everywhere: seconds, metres, kilograms, kg·m², newtons, joules; angles in
+//! radians, counter-clockwise positive; `f64` throughout. Gravity acts along −y.
+//!
+//! **Conventions** (NOTES.md §0). The origin is joint J₁. The contact normal `n` points from the
+//! bat into the object (the object's inward normal). "The object's position" is its centre of
+//! mass; its body frame has the centre of mass as origin and rotates by `R(angle)`.
+//!
+//! Modules map to the paper:
+//!
+//! | module | paper |
+//! |---|---|
+//! | [`shapes`] | Sec. III-B, eqs. (22)-(23): ellipse, convex polygon, circle |
+//! | [`flight`] | eq. (11): ballistic flight |
+//! | [`impact`] | Sec. II and III-C: frictionless impact, energetic restitution |
+//! | [`task`] | eqs. (10)-(14): the normal batting velocity that reaches the target |
+//! | [`arm`] | Sec. III-A, III-C, III-E, Table I: kinematics, Jacobian, mass matrix, energy |
+//! | [`motion`] | Sec. III-D (NOTES §3): bang-coast swing and feasible joint velocities |
+//! | [`energy`] | Sec. III-E: the minimum-energy arm state |
+//! | [`planner`] | Algorithm 1 with a known object state |
+//! | [`scenario`] | scenario files and the built-in scenarios |
+//!
+//! The library is pure: no printing, no file I/O, deterministic.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod arm;
+pub mod case;
+pub mod energy;
+pub mod error;
+pub mod flight;
+pub mod impact;
+pub mod math;
+pub mod motion;
+pub mod planner;
+pub mod scenario;
+pub mod shapes;
+pub mod task;
+
+pub use error::BattingError;
+pub use math::Vec2;

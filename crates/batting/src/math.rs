@@ -1,0 +1,170 @@
+//! Planar vector helpers and a small real-root finder for polynomials of low degree.
+
+use nalgebra::{Matrix2, Vector2};
+
+/// A planar vector (m, m/s, or unitless, as documented at each use).
+pub type Vec2 = Vector2<f64>;
+
+/// `v⊥`: `v` rotated counter-clockwise by π/2, so that `v × u = v⊥ᵀ u` (paper, Sec. I).
+#[inline]
+pub fn perp(v: Vec2) -> Vec2 {
+    Vec2::new(-v.y, v.x)
+}
+
+/// The planar cross product `a × b = a_x b_y − a_y b_x` (a scalar, paper Sec. I).
+#[inline]
+pub fn cross(a: Vec2, b: Vec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// The unit vector at polar angle `angle` (rad).
+#[inline]
+pub fn unit(angle: f64) -> Vec2 {
+    Vec2::new(angle.cos(), angle.sin())
+}
+
+/// Counter-clockwise rotation matrix `R(angle)` (NOTES §0).
+#[inline]
+pub fn rotation(angle: f64) -> Matrix2<f64> {
+    let (s, c) = angle.sin_cos();
+    Matrix2::new(c, -s, s, c)
+}
+
+/// Wrap an angle to `(−π, π]`.
+pub fn wrap_angle(angle: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let mut a = angle.rem_euclid(two_pi);
+    if a > std::f64::consts::PI {
+        a -= two_pi;
+    }
+    a
+}
+
+/// Bisection stops when the bracket is this narrow relative to its scale: close to the
+/// spacing of `f64` near the root, so roots are as exact as the function evaluations allow.
+const ROOT_RELATIVE_TOLERANCE: f64 = 4.0 * f64::EPSILON;
+
+/// Evaluate the polynomial `Σ coeffs[k] x^k` by Horner's rule.
+pub fn poly_eval(coeffs: &[f64], x: f64) -> f64 {
+    coeffs.iter().rev().fold(0.0, |acc, &c| acc * x + c)
+}
+
+fn poly_derivative(coeffs: &[f64]) -> Vec<f64> {
+    coeffs
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(k, &c)| c * k as f64)
+        .collect()
+}
+
+/// Find a root of a continuous `f` on `[lo, hi]` given `f(lo)` and `f(hi)` of opposite signs
+/// (or one of them zero), by bisection to the precision of `f64`.
+pub fn bisect(mut f: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let mut f_lo = f(lo);
+    if f_lo == 0.0 {
+        return lo;
+    }
+    if f(hi) == 0.0 {
+        return hi;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if (hi - lo) <= ROOT_RELATIVE_TOLERANCE * mid.abs().max(1e-300) || mid == lo || mid == hi {
+            return mid;
+        }
+        let f_mid = f(mid);
+        if f_mid == 0.0 {
+            return mid;
+        }
+        if (f_mid < 0.0) == (f_lo < 0.0) {
+            lo = mid;
+            f_lo = f_mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// All real roots in `[lo, hi]` of the polynomial `Σ coeffs[k] x^k`, ascending.
+///
+/// Exact splitting into monotone pieces at the roots of the derivative (recursively), then
+/// bisection on each piece with a sign change; so no root is missed for any degree, and
+/// double roots are found as the extrema where the polynomial touches zero within rounding.
+/// A polynomial that vanishes identically has no isolated roots and yields none.
+pub fn poly_roots_in(coeffs: &[f64], lo: f64, hi: f64) -> Vec<f64> {
+    let mut c: Vec<f64> = coeffs.to_vec();
+    while c.last().is_some_and(|&x| x == 0.0) {
+        c.pop();
+    }
+    if c.len() <= 1 || lo > hi {
+        return Vec::new();
+    }
+    let scale = c.iter().fold(0.0_f64, |m, &x| m.max(x.abs()));
+    let critical = poly_roots_in(&poly_derivative(&c), lo, hi);
+    let mut knots = Vec::with_capacity(critical.len() + 2);
+    knots.push(lo);
+    knots.extend(critical.iter().copied().filter(|&x| x > lo && x < hi));
+    knots.push(hi);
+    let mut roots: Vec<f64> = Vec::new();
+    let touch = 1e-13 * scale;
+    for w in knots.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (fa, fb) = (poly_eval(&c, a), poly_eval(&c, b));
+        if fa == 0.0 {
+            roots.push(a);
+        }
+        if (fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0) {
+            roots.push(bisect(|x| poly_eval(&c, x), a, b));
+        }
+    }
+    if poly_eval(&c, hi) == 0.0 {
+        roots.push(hi);
+    }
+    // Double roots: a critical point where the polynomial touches zero.
+    for &x in &critical {
+        if poly_eval(&c, x).abs() <= touch * (1.0 + x.abs().powi(c.len() as i32 - 1)) {
+            roots.push(x);
+        }
+    }
+    roots.sort_by(|a, b| a.total_cmp(b));
+    roots.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * (1.0 + b.abs()));
+    roots
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cubic_roots_are_found_in_order() {
+        // (x - 1)(x + 2)(x - 0.5) = x³ + 0.5x² − 2.5x + 1
+        let r = poly_roots_in(&[1.0, -2.5, 0.5, 1.0], -10.0, 10.0);
+        assert_eq!(r.len(), 3);
+        for (got, want) in r.iter().zip([-2.0, 0.5, 1.0]) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn double_root_is_found() {
+        // (x - 3)² = x² − 6x + 9
+        let r = poly_roots_in(&[9.0, -6.0, 1.0], 0.0, 5.0);
+        assert_eq!(r.len(), 1);
+        assert!((r[0] - 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn perp_makes_cross_a_dot() {
+        let v = Vec2::new(0.3, -1.2);
+        let u = Vec2::new(2.0, 0.7);
+        assert!((cross(v, u) - perp(v).dot(&u)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn wrap_angle_lands_in_half_open_interval() {
+        assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-15);
+    }
+}

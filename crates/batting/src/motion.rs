@@ -1,0 +1,423 @@
+//! The bang-coast swing and its feasible joint velocities (paper Sec. III-D, as corrected in
+//! NOTES §3, which replaces eqs. (26)-(31)).
+//!
+//! **Profile.** Both joints start at rest from the initial pose `θ⁰` a time `τ` before the
+//! impact. Joint `k` accelerates at `θ̈_k = θ̇_k/τ_k` for `τ_k` seconds, then coasts at `θ̇_k`
+//! until the impact. With `Δθ_k = θ_k − θ_k⁰` and `T_k = Δθ_k/θ̇_k`:
+//! * (27′) `Δθ_k = θ̇_k (τ − τ_k/2)`; (26′) `Δθ_k θ̇_k > 0`, i.e. `T_k > 0`;
+//! * `0 < τ_k ≤ τ`; (29) `τ_k ≥ |θ̇_k|/δ_k`; (30) `τ ≤ τ_max − τ_p`; `|θ̇_k| ≤ ω_k`.
+//!
+//! Eliminating `τ = T₁ + τ₁/2` and `τ₂ = τ₁ + 2(T₁ − T₂)` leaves `L ≤ τ₁ ≤ U` with
+//! `L = max{|θ̇₁|/δ₁, |θ̇₂|/δ₂ − 2(T₁ − T₂)}` and
+//! `U = min{2T₁, 4T₂ − 2T₁, 2(τ_max − τ_p − T₁)}` (eq. (31) with Δθ).
+//!
+//! On a feasible pose the impact fixes `v_bn⁻ = j₁θ̇₁ + j₂θ̇₂` (`j = Jᵀn̂`), so
+//! `θ̇₂ = λ₁ + λ₂θ̇₁` (the corrected eq. (25), NOTES §2 item 7) and every constraint is a
+//! function of θ̇₁ alone. Multiplied by `|θ̇₁||θ̇₂| > 0` each `U_j − L_i ≥ 0` becomes a
+//! polynomial of degree ≤ 3 in θ̇₁ (footnote 4); the feasible set is found **exactly** from
+//! the real roots of those polynomials ([`feasible_theta1_dot`]).
+//!
+//! The joint range needs no check of its own: the motion is monotone between `θ⁰` and `θ`,
+//! both in Θ (NOTES §3).
+
+use crate::arm::ArmParams;
+use crate::math::{poly_eval, poly_roots_in};
+use serde::Serialize;
+
+/// The affine relation `θ̇₂ = λ₁ + λ₂ θ̇₁` imposed by the required normal batting velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VelocityLine {
+    /// `λ₁` (rad/s).
+    pub lambda1: f64,
+    /// `λ₂` (unitless).
+    pub lambda2: f64,
+}
+
+impl VelocityLine {
+    /// From the contact Jacobian's normal row `j = Jᵀn̂` (m) and the required `v_bn⁻` (m/s):
+    /// `λ₁ = v_bn/j₂`, `λ₂ = −j₁/j₂` (for face −1, `j₂ = −a`, giving NOTES §2 item 7).
+    /// `None` if `j₂ = 0` (the contact at J₂, which (18) excludes).
+    pub fn from_normal_jacobian(j: [f64; 2], normal_batting_velocity: f64) -> Option<Self> {
+        (j[1] != 0.0).then(|| VelocityLine {
+            lambda1: normal_batting_velocity / j[1],
+            lambda2: -j[0] / j[1],
+        })
+    }
+
+    /// `θ̇₂` for a given `θ̇₁` (rad/s).
+    pub fn theta2_dot(&self, theta1_dot: f64) -> f64 {
+        self.lambda1 + self.lambda2 * theta1_dot
+    }
+}
+
+/// A closed interval of θ̇₁ (rad/s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    /// Lower end (rad/s).
+    pub lo: f64,
+    /// Upper end (rad/s).
+    pub hi: f64,
+}
+
+/// The swing timings chosen for a feasible state (NOTES §3, "Choice").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SwingTiming {
+    /// Total swing duration τ (s): the joints start `τ` before impact.
+    pub tau: f64,
+    /// Acceleration phase of joint 1, `τ₁ = (L + U)/2` (s).
+    pub tau1: f64,
+    /// Acceleration phase of joint 2, `τ₂ = τ₁ + 2(T₁ − T₂)` (s).
+    pub tau2: f64,
+    /// Joint accelerations `θ̈_k = θ̇_k/τ_k` (rad/s²) (Algorithm 1 line 14, NOTES §2 item 13).
+    pub accelerations: [f64; 2],
+    /// The bounds `(L, U)` on τ₁ of eq. (31) (s).
+    pub tau1_bounds: [f64; 2],
+}
+
+/// One inequality of the swing, written `value ≥ 0` when satisfied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Constraint {
+    /// `ω₁ − |θ̇₁| ≥ 0` (Ω₁).
+    Speed1,
+    /// `ω₂ − |θ̇₂| ≥ 0` (Ω₂).
+    Speed2,
+    /// `Δθ₁θ̇₁ > 0` (26′).
+    Direction1,
+    /// `Δθ₂θ̇₂ > 0` (26′).
+    Direction2,
+    /// `2T₁ − |θ̇₁|/δ₁ ≥ 0`: (29) with `τ₁ ≤ τ`.
+    Accel1BeforeImpact,
+    /// `4T₂ − 2T₁ − |θ̇₁|/δ₁ ≥ 0`: (29) with `τ₂ ≤ τ`.
+    Accel1Joint2Done,
+    /// `2(τ_max − τ_p − T₁) − |θ̇₁|/δ₁ ≥ 0`: (29) with (30).
+    Accel1Latency,
+    /// `2T₁ − (|θ̇₂|/δ₂ − 2(T₁ − T₂)) ≥ 0`: (29) for joint 2 with `τ₁ ≤ τ`.
+    Accel2BeforeImpact,
+    /// `4T₂ − 2T₁ − (|θ̇₂|/δ₂ − 2(T₁ − T₂)) ≥ 0`: (29) for joint 2 with `τ₂ ≤ τ`.
+    Accel2Joint2Done,
+    /// `2(τ_max − τ_p − T₁) − (|θ̇₂|/δ₂ − 2(T₁ − T₂)) ≥ 0`: (29) for joint 2 with (30).
+    Accel2Latency,
+}
+
+impl Constraint {
+    /// All constraints, in a fixed order.
+    pub const ALL: [Constraint; 10] = [
+        Constraint::Speed1,
+        Constraint::Speed2,
+        Constraint::Direction1,
+        Constraint::Direction2,
+        Constraint::Accel1BeforeImpact,
+        Constraint::Accel1Joint2Done,
+        Constraint::Accel1Latency,
+        Constraint::Accel2BeforeImpact,
+        Constraint::Accel2Joint2Done,
+        Constraint::Accel2Latency,
+    ];
+
+    /// The inequality, as a plot label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Constraint::Speed1 => "|dθ1/dt| ≤ ω1",
+            Constraint::Speed2 => "|dθ2/dt| ≤ ω2",
+            Constraint::Direction1 => "Δθ1·dθ1/dt > 0",
+            Constraint::Direction2 => "Δθ2·dθ2/dt > 0",
+            Constraint::Accel1BeforeImpact => "|dθ1/dt|/δ1 ≤ 2T1",
+            Constraint::Accel1Joint2Done => "|dθ1/dt|/δ1 ≤ 4T2 − 2T1",
+            Constraint::Accel1Latency => "|dθ1/dt|/δ1 ≤ 2(τmax − τp − T1)",
+            Constraint::Accel2BeforeImpact => "|dθ2/dt|/δ2 − 2(T1 − T2) ≤ 2T1",
+            Constraint::Accel2Joint2Done => "|dθ2/dt|/δ2 − 2(T1 − T2) ≤ 4T2 − 2T1",
+            Constraint::Accel2Latency => "|dθ2/dt|/δ2 − 2(T1 − T2) ≤ 2(τmax − τp − T1)",
+        }
+    }
+}
+
+/// The swing problem for one pose: what is fixed once the pose and the hit time are.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingProblem {
+    /// `Δθ = θ − θ⁰` (rad).
+    pub delta_theta: [f64; 2],
+    /// `θ̇₂ = λ₁ + λ₂θ̇₁`.
+    pub line: VelocityLine,
+    /// `τ_max − τ_p`: the longest swing allowed (s), (30).
+    pub time_available: f64,
+    /// `ω_k` (rad/s).
+    pub velocity_limits: [f64; 2],
+    /// `δ_k` (rad/s²).
+    pub acceleration_limits: [f64; 2],
+}
+
+/// Largest `|Δθ|` a joint can cover from rest in `time` (s) under speed limit `omega` and
+/// acceleration limit `delta`, with the bang-coast profile: `v(τ − v/(2δ))` at
+/// `v = min(ω, δτ)`. A cheap necessary condition used to skip hopeless poses.
+pub fn max_displacement(time: f64, omega: f64, delta: f64) -> f64 {
+    if time <= 0.0 {
+        return 0.0;
+    }
+    let v = omega.min(delta * time);
+    v * (time - v / (2.0 * delta))
+}
+
+impl SwingProblem {
+    /// A swing problem for `arm` and pose `theta`.
+    pub fn new(arm: &ArmParams, theta: [f64; 2], line: VelocityLine, time_available: f64) -> Self {
+        SwingProblem {
+            delta_theta: [theta[0] - arm.initial_angles[0], theta[1] - arm.initial_angles[1]],
+            line,
+            time_available,
+            velocity_limits: arm.velocity_limits,
+            acceleration_limits: arm.acceleration_limits,
+        }
+    }
+
+    /// Whether both joints could possibly cover their displacement in the time available.
+    pub fn displacement_possible(&self) -> bool {
+        (0..2).all(|k| {
+            self.delta_theta[k].abs()
+                <= max_displacement(self.time_available, self.velocity_limits[k], self.acceleration_limits[k])
+        })
+    }
+
+    /// Value of one constraint at θ̇₁ (`≥ 0` when satisfied; units of the inequality: rad/s
+    /// for speeds, rad²/s for directions, s for the rest).
+    pub fn slack(&self, constraint: Constraint, theta1_dot: f64) -> f64 {
+        let w = [theta1_dot, self.line.theta2_dot(theta1_dot)];
+        let [dt1, dt2] = self.delta_theta;
+        let t1 = dt1 / w[0];
+        let t2 = dt2 / w[1];
+        let l1 = w[0].abs() / self.acceleration_limits[0];
+        let l2 = w[1].abs() / self.acceleration_limits[1] - 2.0 * (t1 - t2);
+        let u1 = 2.0 * t1;
+        let u2 = 4.0 * t2 - 2.0 * t1;
+        let u3 = 2.0 * (self.time_available - t1);
+        let v = match constraint {
+            Constraint::Speed1 => self.velocity_limits[0] - w[0].abs(),
+            Constraint::Speed2 => self.velocity_limits[1] - w[1].abs(),
+            Constraint::Direction1 => dt1 * w[0],
+            Constraint::Direction2 => dt2 * w[1],
+            Constraint::Accel1BeforeImpact => u1 - l1,
+            Constraint::Accel1Joint2Done => u2 - l1,
+            Constraint::Accel1Latency => u3 - l1,
+            Constraint::Accel2BeforeImpact => u1 - l2,
+            Constraint::Accel2Joint2Done => u2 - l2,
+            Constraint::Accel2Latency => u3 - l2,
+        };
+        if v.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            v
+        }
+    }
+
+    /// Whether every constraint holds at θ̇₁ (the direction constraints strictly).
+    pub fn is_feasible(&self, theta1_dot: f64) -> bool {
+        Constraint::ALL.iter().all(|&c| {
+            let s = self.slack(c, theta1_dot);
+            match c {
+                Constraint::Direction1 | Constraint::Direction2 => s > 0.0,
+                _ => s >= 0.0,
+            }
+        })
+    }
+
+    /// The θ̇₁ interval on which the linear constraints (speed limits, directions) hold, if any.
+    fn linear_domain(&self) -> Option<(f64, f64)> {
+        let [dt1, dt2] = self.delta_theta;
+        if dt1 == 0.0 || dt2 == 0.0 {
+            return None; // a joint that must not move: measure zero, not planned for
+        }
+        let (w1, w2) = (self.velocity_limits[0], self.velocity_limits[1]);
+        let (mut lo, mut hi) = if dt1 > 0.0 { (0.0, w1) } else { (-w1, 0.0) };
+        // θ̇₂ = λ₁ + λ₂θ̇₁ must lie in (0, ω₂] or [−ω₂, 0), by the sign of Δθ₂.
+        let (y_lo, y_hi) = if dt2 > 0.0 { (0.0, w2) } else { (-w2, 0.0) };
+        let VelocityLine { lambda1, lambda2 } = self.line;
+        if lambda2 == 0.0 {
+            if lambda1 < y_lo || lambda1 > y_hi {
+                return None;
+            }
+        } else {
+            let a = (y_lo - lambda1) / lambda2;
+            let b = (y_hi - lambda1) / lambda2;
+            lo = lo.max(a.min(b));
+            hi = hi.min(a.max(b));
+        }
+        (lo < hi).then_some((lo, hi))
+    }
+
+    /// The feasible set of θ̇₁ as a union of disjoint closed intervals, ascending (rad/s).
+    ///
+    /// Breakpoints are the exact real roots of the cubic forms of the (31) constraints (see the
+    /// module docs) inside the linear domain; each piece between breakpoints is kept when the
+    /// constraints hold at its midpoint. Isolated feasible points are dropped.
+    pub fn feasible_theta1_dot(&self) -> Vec<Interval> {
+        let Some((lo, hi)) = self.linear_domain() else {
+            return Vec::new();
+        };
+        let mut knots = vec![lo, hi];
+        for poly in self.cubic_forms() {
+            knots.extend(poly_roots_in(&poly, lo, hi));
+        }
+        knots.sort_by(|a, b| a.total_cmp(b));
+        knots.dedup();
+        let mut out: Vec<Interval> = Vec::new();
+        for w in knots.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if b <= a || !self.is_feasible(0.5 * (a + b)) {
+                continue;
+            }
+            match out.last_mut() {
+                Some(last) if last.hi == a => last.hi = b,
+                _ => out.push(Interval { lo: a, hi: b }),
+            }
+        }
+        out
+    }
+
+    /// The six (31) constraints `U_j − L_i ≥ 0` multiplied by `|θ̇₁||θ̇₂|`, as polynomials in θ̇₁
+    /// (coefficients ascending). Valid on the linear domain, where the signs of θ̇₁ and θ̇₂ are
+    /// those of Δθ₁ and Δθ₂.
+    fn cubic_forms(&self) -> [Vec<f64>; 6] {
+        let [dt1, dt2] = self.delta_theta;
+        let (s1, s2) = (dt1.signum(), dt2.signum());
+        let [d1, d2] = self.acceleration_limits;
+        let y = [self.line.lambda1, self.line.lambda2];
+        let x = [0.0, 1.0];
+        let xy = poly_mul(&x, &y);
+        let p = poly_scale(&xy, s1 * s2); // |θ̇₁||θ̇₂|
+        let t1p = poly_scale(&y, dt1.abs() * s2); // T₁·P
+        let t2p = poly_scale(&x, dt2.abs() * s1); // T₂·P
+        let l1p = poly_scale(&poly_mul(&x, &xy), s2 / d1); // |θ̇₁|/δ₁ · P
+        let l2p = poly_add(
+            &poly_scale(&poly_mul(&y, &xy), s1 / d2),
+            &poly_scale(&poly_add(&t1p, &poly_scale(&t2p, -1.0)), -2.0),
+        );
+        let u1p = poly_scale(&t1p, 2.0);
+        let u2p = poly_add(&poly_scale(&t2p, 4.0), &poly_scale(&t1p, -2.0));
+        let u3p = poly_add(&poly_scale(&p, 2.0 * self.time_available), &poly_scale(&t1p, -2.0));
+        let sub = |u: &[f64], l: &[f64]| poly_add(u, &poly_scale(l, -1.0));
+        [
+            sub(&u1p, &l1p),
+            sub(&u2p, &l1p),
+            sub(&u3p, &l1p),
+            sub(&u1p, &l2p),
+            sub(&u2p, &l2p),
+            sub(&u3p, &l2p),
+        ]
+    }
+
+    /// The timings for a feasible θ̇₁: `τ₁` at the midpoint of `[L, U]`, then τ and τ₂
+    /// (NOTES §3). `None` if the state is infeasible.
+    pub fn timing(&self, theta1_dot: f64) -> Option<SwingTiming> {
+        if !self.is_feasible(theta1_dot) {
+            return None;
+        }
+        let w = [theta1_dot, self.line.theta2_dot(theta1_dot)];
+        let [dt1, dt2] = self.delta_theta;
+        let (t1, t2) = (dt1 / w[0], dt2 / w[1]);
+        let lower = (w[0].abs() / self.acceleration_limits[0])
+            .max(w[1].abs() / self.acceleration_limits[1] - 2.0 * (t1 - t2));
+        let upper = (2.0 * t1).min(4.0 * t2 - 2.0 * t1).min(2.0 * (self.time_available - t1));
+        let tau1 = 0.5 * (lower + upper);
+        let tau = t1 + 0.5 * tau1;
+        let tau2 = tau1 + 2.0 * (t1 - t2);
+        Some(SwingTiming {
+            tau,
+            tau1,
+            tau2,
+            accelerations: [w[0] / tau1, w[1] / tau2],
+            tau1_bounds: [lower, upper],
+        })
+    }
+
+    /// Value of polynomial-form constraint `index` at θ̇₁ (used by tests).
+    #[doc(hidden)]
+    pub fn cubic_form_value(&self, index: usize, theta1_dot: f64) -> f64 {
+        poly_eval(&self.cubic_forms()[index], theta1_dot)
+    }
+}
+
+fn poly_add(a: &[f64], b: &[f64]) -> Vec<f64> {
+    (0..a.len().max(b.len()))
+        .map(|k| a.get(k).copied().unwrap_or(0.0) + b.get(k).copied().unwrap_or(0.0))
+        .collect()
+}
+
+fn poly_scale(a: &[f64], s: f64) -> Vec<f64> {
+    a.iter().map(|c| c * s).collect()
+}
+
+fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+/// The joint angles, velocities and accelerations of a bang-coast swing at `elapsed`
+/// seconds after its start (rad, rad/s, rad/s²); before 0 the arm rests at `θ⁰`, and the
+/// profile is extended past the impact by coasting.
+pub fn swing_state(initial: [f64; 2], timing: &SwingTiming, elapsed: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    let mut theta = initial;
+    let mut rate = [0.0; 2];
+    let mut accel = [0.0; 2];
+    let taus = [timing.tau1, timing.tau2];
+    for k in 0..2 {
+        let a = timing.accelerations[k];
+        let t = elapsed.max(0.0);
+        if t <= taus[k] {
+            theta[k] += 0.5 * a * t * t;
+            rate[k] = a * t;
+            if elapsed >= 0.0 {
+                accel[k] = a;
+            }
+        } else {
+            let v = a * taus[k];
+            theta[k] += 0.5 * a * taus[k] * taus[k] + v * (t - taus[k]);
+            rate[k] = v;
+        }
+    }
+    (theta, rate, accel)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// NOTES §1.4: the left end of the feasible θ₁ range at hit time 0.39 is
+    /// θ̇₁min(τ − |θ̇₁min|/(2δ₁)) = −0.28634 with θ̇₁min = −0.85, δ₁ = 8, τ = 0.39.
+    #[test]
+    fn fig6_left_end_is_the_joint1_displacement_limit() {
+        let d = max_displacement(0.39, 0.85, 8.0);
+        assert!((d - 0.28634).abs() < 1e-5);
+    }
+
+    /// NOTES §1.5: the hexagon's τ₁ = 0.2146 and τ₂ = 0.1594 from the printed state
+    /// x = (−0.052, 2.163, −0.352, −4.769), τ_max = 0.3, τ_p = 5.2 ms, initial pose (0, 3).
+    #[test]
+    fn hexagon_experiment_timings_reproduce() {
+        let arm = ArmParams::default();
+        let theta = [-0.052, 2.163];
+        let (w1, w2) = (-0.352, -4.769);
+        // Any line through (w1, w2) will do for timing; use slope 0.
+        let line = VelocityLine { lambda1: w2, lambda2: 0.0 };
+        let swing = SwingProblem::new(&arm, theta, line, 0.3 - 0.0052);
+        let t = swing.timing(w1).expect("feasible");
+        assert!((t.tau1 - 0.2146).abs() < 5e-4, "tau1 = {}", t.tau1);
+        assert!((t.tau2 - 0.1594).abs() < 5e-4, "tau2 = {}", t.tau2);
+        assert!((t.tau1_bounds[0] - 0.13505).abs() < 1e-4);
+        assert!((t.tau1_bounds[1] - 0.29415).abs() < 1e-4);
+    }
+
+    #[test]
+    fn profile_reaches_pose_and_velocity_at_impact() {
+        let arm = ArmParams::default();
+        let line = VelocityLine { lambda1: -4.769, lambda2: 0.0 };
+        let swing = SwingProblem::new(&arm, [-0.052, 2.163], line, 0.3);
+        let t = swing.timing(-0.352).unwrap();
+        let (theta, rate, _) = swing_state(arm.initial_angles, &t, t.tau);
+        assert!((theta[0] + 0.052).abs() < 1e-12 && (theta[1] - 2.163).abs() < 1e-12);
+        assert!((rate[0] + 0.352).abs() < 1e-12 && (rate[1] + 4.769).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,773 @@
+//! Algorithm 1 with a known object state: scan hit times, find the feasible batting states at
+//! each, and pick the minimum-energy one (paper Sec. III-E, IV).
+//!
+//! At a hit time the object's state follows from ballistic flight ([`crate::flight`]). Each
+//! contact candidate on the boundary ([`crate::shapes::Patch`]) gives a contact point and
+//! normal (eqs. (22)-(23)); inverse kinematics gives up to two poses (eq. (20)); the impact
+//! model gives `n̂ᵀWn̂` at that pose; the task condition gives up to two speed changes `c`
+//! and so the required normal batting velocity; the swing constraints give the feasible θ̇₁
+//! intervals; the energy is minimised exactly on each. The boundary is sampled, then the
+//! contact parameter is refined near the best samples (golden section) and at the ends of
+//! every feasible range (bisection), to [`PlannerSettings::refine_tolerance`].
+
+use crate::arm::{ArmParams, EnergyModel, Face, IkFailure, IkSolution};
+use crate::energy::EnergyQuadratic;
+use crate::flight::{closest_approach, ObjectState};
+use crate::impact::{arm_impact, arm_mobility, object_mobility, ImpactModel, ImpactObject, ImpactOutcome};
+use crate::math::{rotation, Vec2};
+use crate::motion::{Interval, SwingProblem, SwingTiming, VelocityLine};
+use crate::shapes::{ObjectShape, Patch, SamplingDensity};
+use crate::task::{normal_batting_velocity, task_roots, TaskRoot};
+use serde_json::{json, Value};
+
+/// The chosen θ̇₁ is kept this far (rad/s) inside its feasible interval, so that every
+/// constraint holds strictly despite rounding; 1e-9 rad/s changes the energy by < 1e-8 J.
+pub const FEASIBILITY_MARGIN: f64 = 1e-9;
+
+/// Planner settings. Defaults are documented per field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerSettings {
+    /// Impact model for planning: `Rigid` (default) or `Paper`.
+    pub impact_model: ImpactModel,
+    /// Energy that is minimised: `Physical` (default) or `Paper`.
+    pub energy_model: EnergyModel,
+    /// Worst-case planning and transmission time τ_p (s), (30). Default 0.
+    pub planning_latency: f64,
+    /// Plan for this absolute hit time only (s). Default: scan.
+    pub hit_time: Option<f64>,
+    /// Step between scanned hit times (s). Default 0.01 (the paper's examples sit on it).
+    pub hit_time_step: f64,
+    /// Samples over a smooth boundary (ellipse, circle) before refinement. Default 96.
+    pub boundary_samples: usize,
+    /// Samples along each polygon edge. Default 6.
+    pub edge_samples: usize,
+    /// Normals per polygon vertex, inside its normal cone. Default 11 (Sec. V).
+    pub normals_per_vertex: usize,
+    /// "Reasonably large" (Algorithm 1 line 9): the first scanned hit time with at least this
+    /// many feasible sampled states (a sampled contact whose pose has a non-empty θ̇₁ set;
+    /// reachable poses do not count) is taken. Default 1: the earliest hit time at which the
+    /// arm can bat at all, which leaves the most time after it for the object's flight to be
+    /// seen. If no hit time reaches the threshold, the one with the most feasible states is.
+    pub min_feasible_states: usize,
+    /// Tolerance of the contact-parameter refinement (parameter units: rad for ellipses and
+    /// vertices, edge fraction for edges). Default 1e-9.
+    pub refine_tolerance: f64,
+    /// How far past the planning time hit times are scanned at most (s). Default 3.
+    pub scan_horizon: f64,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        PlannerSettings {
+            impact_model: ImpactModel::Rigid,
+            energy_model: EnergyModel::Physical,
+            planning_latency: 0.0,
+            hit_time: None,
+            hit_time_step: 0.01,
+            boundary_samples: 96,
+            edge_samples: 6,
+            normals_per_vertex: 11,
+            min_feasible_states: 1,
+            refine_tolerance: 1e-9,
+            scan_horizon: 3.0,
+        }
+    }
+}
+
+/// The flying object's body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectBody {
+    /// Boundary, in the body frame.
+    pub shape: ObjectShape,
+    /// Mass `m_o` (kg).
+    pub mass: f64,
+    /// Moment of inertia about the centre of mass `σ_o` (kg·m²).
+    pub inertia: f64,
+}
+
+/// Everything but the throw: world, arm, object, target and settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// Gravitational acceleration along −y (m/s²).
+    pub gravity: f64,
+    /// Energetic coefficient of restitution `e ∈ [0, 1]`.
+    pub restitution: f64,
+    /// The point the centre of mass must pass through (m).
+    pub target: Vec2,
+    /// The arm.
+    pub arm: ArmParams,
+    /// The object.
+    pub object: ObjectBody,
+    /// Planner settings.
+    pub settings: PlannerSettings,
+}
+
+/// How far a contact candidate got through the constraints (in the order they are applied).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Stage {
+    /// `|n̂ᵀp| > l₁`, (19).
+    Reachability,
+    /// The contact is not on the bat, (18).
+    BatExtent,
+    /// The pose is outside Θ₁ × Θ₂.
+    JointRange,
+    /// A joint cannot cover its displacement in the time available (implied by (29)-(30)).
+    SwingTime,
+    /// No real root of the task equation, (13).
+    TaskDiscriminant,
+    /// No root with positive impulse (14) and positive flight time (NOTES §2 item 4).
+    TaskDirection,
+    /// No θ̇₁ satisfies the speed, acceleration and timing limits, (31).
+    JointVelocity,
+    /// A feasible state exists.
+    Feasible,
+}
+
+impl Stage {
+    /// Key used in the infeasibility report.
+    pub fn key(self) -> &'static str {
+        match self {
+            Stage::Reachability => "reachability_19",
+            Stage::BatExtent => "bat_extent_18",
+            Stage::JointRange => "joint_range",
+            Stage::SwingTime => "swing_time_29_30",
+            Stage::TaskDiscriminant => "task_discriminant_13",
+            Stage::TaskDirection => "task_direction_14",
+            Stage::JointVelocity => "joint_velocity_31",
+            Stage::Feasible => "feasible",
+        }
+    }
+
+    /// All stages in order.
+    pub const ALL: [Stage; 8] = [
+        Stage::Reachability,
+        Stage::BatExtent,
+        Stage::JointRange,
+        Stage::SwingTime,
+        Stage::TaskDiscriminant,
+        Stage::TaskDirection,
+        Stage::JointVelocity,
+        Stage::Feasible,
+    ];
+}
+
+/// A contact candidate that passed the pose and task conditions at one hit time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// Index of the boundary patch.
+    pub patch: usize,
+    /// Contact parameter on the patch.
+    pub parameter: f64,
+    /// IK branch of eq. (20): 0 for `α − β`, 1 for `α + β`.
+    pub branch: usize,
+    /// Index of the task root in ascending `c` among the real roots.
+    pub root: usize,
+    /// World contact point `p` (m).
+    pub point: Vec2,
+    /// Contact normal `n̂`, unit, from the bat into the object.
+    pub normal: Vec2,
+    /// The pose.
+    pub pose: IkSolution,
+    /// `n̂ᵀWn̂` under the impact model (1/kg).
+    pub normal_mobility: f64,
+    /// The task root.
+    pub task: TaskRoot,
+    /// The required normal batting velocity `v_bn⁻` (m/s).
+    pub normal_batting_velocity: f64,
+    /// The swing problem at this pose.
+    pub swing: SwingProblem,
+    /// Feasible θ̇₁ intervals (rad/s).
+    pub intervals: Vec<Interval>,
+    /// Minimum-energy θ̇₁ and its energy (rad/s, J), if any interval is non-empty.
+    pub optimum: Option<(f64, f64)>,
+}
+
+/// Counts of sampled (contact, IK branch) pairs by the stage at which they stopped.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct StageCounts {
+    /// Count per [`Stage`], in [`Stage::ALL`] order.
+    pub counts: [usize; 8],
+}
+
+impl StageCounts {
+    fn add(&mut self, stage: Stage) {
+        self.counts[stage as usize] += 1;
+    }
+    fn merge(&mut self, other: &StageCounts) {
+        for (a, b) in self.counts.iter_mut().zip(other.counts.iter()) {
+            *a += b;
+        }
+    }
+    /// Feasible states (pose with a non-empty θ̇₁ set).
+    pub fn feasible(&self) -> usize {
+        self.counts[Stage::Feasible as usize]
+    }
+    /// As a JSON object keyed by [`Stage::key`].
+    pub fn to_json(&self) -> Value {
+        let mut m = serde_json::Map::new();
+        for s in Stage::ALL {
+            m.insert(s.key().to_string(), json!(self.counts[s as usize]));
+        }
+        Value::Object(m)
+    }
+}
+
+/// What is fixed at one hit time.
+#[derive(Debug, Clone)]
+pub struct HitTime<'a> {
+    /// The problem.
+    pub problem: &'a Problem,
+    /// Absolute hit time (s).
+    pub hit_time: f64,
+    /// Object state at the hit time.
+    pub object: ObjectState,
+    /// `τ_max − τ_p` (s).
+    pub time_available: f64,
+}
+
+impl<'a> HitTime<'a> {
+    /// The hit-time context for an object in `state` at time `now`, planning starting at `now`.
+    pub fn new(problem: &'a Problem, state: &ObjectState, now: f64, hit_time: f64) -> Self {
+        HitTime {
+            problem,
+            hit_time,
+            object: state.after(hit_time - now, problem.gravity),
+            time_available: hit_time - now - problem.settings.planning_latency,
+        }
+    }
+
+    fn density(&self) -> SamplingDensity {
+        let s = &self.problem.settings;
+        SamplingDensity {
+            smooth: s.boundary_samples,
+            per_edge: s.edge_samples,
+            per_vertex: s.normals_per_vertex,
+        }
+    }
+
+    /// World contact point and normal for a boundary parameter.
+    pub fn contact(&self, patch: &Patch, s: f64) -> (Vec2, Vec2) {
+        let b = patch.eval(s);
+        let r = rotation(self.object.angle);
+        (self.object.position + r * b.point, r * b.normal)
+    }
+
+    /// Whether the object can touch the bat at all (a bounding-circle test).
+    pub fn in_reach(&self) -> bool {
+        let arm = &self.problem.arm;
+        let reach = arm.l1 + arm.l2 + arm.lb + self.problem.object.shape.as_shape().bounding_radius();
+        self.object.position.norm() <= reach && self.time_available > 0.0
+    }
+
+    /// Evaluate all IK branches and task roots at one contact parameter; returns the furthest
+    /// stage per branch and the candidates that passed the task condition.
+    pub fn evaluate(&self, patch_index: usize, s: f64) -> ([Stage; 2], Vec<Candidate>) {
+        let problem = self.problem;
+        let arm = &problem.arm;
+        let patch = &problem.object.shape.as_shape().patches()[patch_index];
+        let (p, n) = self.contact(patch, s);
+        let mut stages = [Stage::Reachability; 2];
+        let mut out = Vec::new();
+        for branch in 0..2 {
+            let pose = match arm.inverse_kinematics(p, n, branch) {
+                Ok(pose) => pose,
+                Err(IkFailure::Unreachable) => continue,
+                Err(IkFailure::OffBat) => {
+                    stages[branch] = Stage::BatExtent;
+                    continue;
+                }
+                Err(IkFailure::JointRange) => {
+                    stages[branch] = Stage::JointRange;
+                    continue;
+                }
+            };
+            stages[branch] = Stage::SwingTime;
+            let dummy = VelocityLine { lambda1: 0.0, lambda2: 0.0 };
+            if !SwingProblem::new(arm, pose.theta, dummy, self.time_available).displacement_possible() {
+                continue;
+            }
+            stages[branch] = Stage::TaskDiscriminant;
+            let roots = task_roots(self.object.velocity, n, problem.target - self.object.position, problem.gravity);
+            if roots.is_empty() {
+                continue;
+            }
+            stages[branch] = Stage::TaskDirection;
+            let r_o = p - self.object.position;
+            let w = object_mobility(problem.object.mass, problem.object.inertia, r_o)
+                + arm_mobility(arm, pose.theta, p, problem.settings.impact_model);
+            let normal_mobility = n.dot(&(w * n));
+            let object_normal_velocity = n.dot(&(self.object.velocity + crate::math::perp(r_o) * self.object.angular_velocity));
+            let j = arm.contact_jacobian(pose.theta, p).transpose() * n;
+            for (root_index, root) in roots.iter().enumerate() {
+                if !root.is_valid() || normal_mobility <= 0.0 {
+                    continue;
+                }
+                stages[branch] = stages[branch].max(Stage::JointVelocity);
+                let v_bn = normal_batting_velocity(
+                    object_normal_velocity,
+                    root.speed_change,
+                    problem.object.mass,
+                    normal_mobility,
+                    problem.restitution,
+                );
+                let Some(line) = VelocityLine::from_normal_jacobian([j.x, j.y], v_bn) else {
+                    continue;
+                };
+                let swing = SwingProblem::new(arm, pose.theta, line, self.time_available);
+                let intervals = swing.feasible_theta1_dot();
+                let quadratic = EnergyQuadratic::new(arm, pose.theta, line, problem.gravity, problem.settings.energy_model);
+                let optimum = intervals
+                    .iter()
+                    .map(|iv| quadratic.minimize(*iv, FEASIBILITY_MARGIN))
+                    .filter(|(x, _)| swing.is_feasible(*x))
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                if optimum.is_some() {
+                    stages[branch] = Stage::Feasible;
+                }
+                out.push(Candidate {
+                    patch: patch_index,
+                    parameter: s,
+                    branch,
+                    root: root_index,
+                    point: p,
+                    normal: n,
+                    pose,
+                    normal_mobility,
+                    task: *root,
+                    normal_batting_velocity: v_bn,
+                    swing,
+                    intervals,
+                    optimum,
+                });
+            }
+        }
+        (stages, out)
+    }
+
+    /// Sample every patch; returns the candidates per patch and sample, and the stage counts.
+    pub fn sample(&self) -> (Vec<Vec<(f64, Vec<Candidate>)>>, StageCounts) {
+        let density = self.density();
+        let mut counts = StageCounts::default();
+        let patches = self.problem.object.shape.as_shape().patches();
+        let mut all = Vec::with_capacity(patches.len());
+        for (i, patch) in patches.iter().enumerate() {
+            let mut row = Vec::new();
+            for s in patch.samples(&density) {
+                let (stages, cands) = self.evaluate(i, s);
+                for st in stages {
+                    counts.add(st);
+                }
+                row.push((s, cands));
+            }
+            all.push(row);
+        }
+        (all, counts)
+    }
+
+    /// The best feasible candidate for `(patch, s, branch, root)`, or `None`.
+    fn feasible_energy(&self, patch: usize, s: f64, key: (usize, usize)) -> Option<Candidate> {
+        let (_, cands) = self.evaluate(patch, s);
+        cands
+            .into_iter()
+            .find(|c| (c.branch, c.root) == key && c.optimum.is_some())
+    }
+
+    /// Sample, then refine; the minimum-energy feasible candidate and the stage counts.
+    pub fn optimize(&self) -> (Option<Candidate>, StageCounts) {
+        let (samples, counts) = self.sample();
+        if counts.feasible() == 0 {
+            return (None, counts);
+        }
+        let patches = self.problem.object.shape.as_shape().patches();
+        let tol = self.problem.settings.refine_tolerance;
+        let mut best: Option<Candidate> = None;
+        let offer = |c: Candidate, best: &mut Option<Candidate>| {
+            let e = c.optimum.map(|o| o.1).unwrap_or(f64::INFINITY);
+            if best.as_ref().and_then(|b| b.optimum).map(|o| e < o.1).unwrap_or(true) {
+                *best = Some(c);
+            }
+        };
+        for (pi, row) in samples.iter().enumerate() {
+            let (lo, hi, periodic) = patches[pi].parameter_range();
+            let period = hi - lo;
+            let count = row.len();
+            let mut keys: Vec<(usize, usize)> = row
+                .iter()
+                .flat_map(|(_, cs)| cs.iter().filter(|c| c.optimum.is_some()).map(|c| (c.branch, c.root)))
+                .collect();
+            keys.sort();
+            keys.dedup();
+            for key in keys {
+                let energy: Vec<Option<f64>> = row
+                    .iter()
+                    .map(|(_, cs)| {
+                        cs.iter()
+                            .find(|c| (c.branch, c.root) == key)
+                            .and_then(|c| c.optimum.map(|o| o.1))
+                    })
+                    .collect();
+                let mut best_index = None;
+                for (i, (_, cs)) in row.iter().enumerate() {
+                    if let Some(c) = cs.iter().find(|c| (c.branch, c.root) == key && c.optimum.is_some()) {
+                        offer(c.clone(), &mut best);
+                        if best_index.map(|b: usize| energy[i] < energy[b]).unwrap_or(true) {
+                            best_index = Some(i);
+                        }
+                    }
+                }
+                // Neighbour parameters, unwrapped across the period for a closed boundary.
+                let neighbour = |i: usize, step: isize| -> Option<f64> {
+                    let j = i as isize + step;
+                    if (0..count as isize).contains(&j) {
+                        Some(row[j as usize].0)
+                    } else if periodic && count > 1 {
+                        let jj = j.rem_euclid(count as isize) as usize;
+                        Some(row[jj].0 + if step > 0 { period } else { -period })
+                    } else {
+                        None
+                    }
+                };
+                // Ends of feasible ranges: bisection between a feasible and an infeasible sample.
+                for i in 0..count {
+                    for step in [-1isize, 1] {
+                        let j = i as isize + step;
+                        let jj = if periodic { j.rem_euclid(count as isize) } else { j };
+                        if !(0..count as isize).contains(&jj) || energy[i].is_none() || energy[jj as usize].is_some() {
+                            continue;
+                        }
+                        let Some(s_out) = neighbour(i, step) else { continue };
+                        let (mut s_in, mut s_out) = (row[i].0, s_out);
+                        while (s_out - s_in).abs() > tol {
+                            let mid = 0.5 * (s_in + s_out);
+                            if self.feasible_energy(pi, mid, key).is_some() {
+                                s_in = mid;
+                            } else {
+                                s_out = mid;
+                            }
+                        }
+                        if let Some(c) = self.feasible_energy(pi, s_in, key) {
+                            offer(c, &mut best);
+                        }
+                    }
+                }
+                // Golden section around the best sample.
+                if let Some(i) = best_index {
+                    let a = neighbour(i, -1).unwrap_or(row[i].0);
+                    let b = neighbour(i, 1).unwrap_or(row[i].0);
+                    if b > a {
+                        let f = |s: f64| {
+                            self.feasible_energy(pi, s, key)
+                                .and_then(|c| c.optimum.map(|o| o.1))
+                                .unwrap_or(f64::INFINITY)
+                        };
+                        let s_best = golden_section(f, a, b, tol);
+                        if let Some(c) = self.feasible_energy(pi, s_best, key) {
+                            offer(c, &mut best);
+                        }
+                    }
+                }
+            }
+        }
+        (best, counts)
+    }
+}
+
+/// Golden-section search for a minimum of `f` on `[a, b]` to width `tol`.
+fn golden_section(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
+    let ratio = (5f64.sqrt() - 1.0) / 2.0;
+    let mut c = b - ratio * (b - a);
+    let mut d = a + ratio * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    while (b - a).abs() > tol {
+        if fc <= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - ratio * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + ratio * (b - a);
+            fd = f(d);
+        }
+    }
+    if fc <= fd {
+        c
+    } else {
+        d
+    }
+}
+
+/// A complete batting plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Impact model used for planning.
+    pub impact_model: ImpactModel,
+    /// Energy model minimised.
+    pub energy_model: EnergyModel,
+    /// Absolute hit time (s).
+    pub hit_time: f64,
+    /// When the joints start moving, `hit_time − τ` (s).
+    pub motion_start_time: f64,
+    /// Swing timings.
+    pub timing: SwingTiming,
+    /// Joint angles just before impact (rad).
+    pub theta: [f64; 2],
+    /// Joint velocities just before impact (rad/s).
+    pub theta_dot: [f64; 2],
+    /// Object state just before impact.
+    pub object_at_impact: ObjectState,
+    /// Contact point (m).
+    pub contact_point: Vec2,
+    /// Contact normal, unit, bat into object.
+    pub contact_normal: Vec2,
+    /// Contact distance `a` from J₂ along link 2 (m).
+    pub bat_distance: f64,
+    /// Striking face.
+    pub face: Face,
+    /// The impact computed from the planned state with the planning impact model.
+    pub impact: ImpactOutcome,
+    /// Absolute time of the centre of mass's closest approach to the target (s).
+    pub arrival_time: f64,
+    /// Closest approach distance to the target under the planning model (m).
+    pub miss_distance: f64,
+    /// Energy of the arm and bat just before impact under `energy_model` (J).
+    pub energy: f64,
+    /// Feasible θ̇₁ intervals at the chosen pose (rad/s).
+    pub feasible_theta1_dot: Vec<Interval>,
+    /// Required normal batting velocity `v_bn⁻` (m/s).
+    pub normal_batting_velocity: f64,
+    /// Stage counts at the chosen hit time.
+    pub counts: StageCounts,
+    /// Hit times scanned.
+    pub hit_times_scanned: usize,
+    /// Whether the chosen hit time met [`PlannerSettings::min_feasible_states`].
+    pub threshold_met: bool,
+}
+
+/// Why there is no plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Infeasibility {
+    /// One line for a person.
+    pub summary: String,
+    /// Hit times scanned.
+    pub hit_times_scanned: usize,
+    /// Hit times at which the object was within the arm's reach.
+    pub hit_times_in_reach: usize,
+    /// Candidates removed per constraint, summed over the hit times in reach.
+    pub counts: StageCounts,
+}
+
+/// The planner's answer: a plan, or why there is none (not an error).
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanOutcome {
+    /// A feasible plan.
+    Planned(Box<Plan>),
+    /// No feasible plan.
+    Infeasible(Infeasibility),
+}
+
+impl Problem {
+    /// The hit times to try for an object in `state` at time `now` (s, absolute).
+    pub fn hit_times(&self, now: f64) -> Vec<f64> {
+        let s = &self.settings;
+        if let Some(h) = s.hit_time {
+            return vec![h];
+        }
+        let step = s.hit_time_step;
+        let first = now + s.planning_latency;
+        let count = (s.scan_horizon / step).floor() as usize;
+        (1..=count).map(|k| first + k as f64 * step).collect()
+    }
+
+    /// Run Algorithm 1 for an object known to be in `state` at time `now` (s); planning starts
+    /// at `now` and takes `planning_latency`.
+    pub fn plan(&self, state: &ObjectState, now: f64) -> PlanOutcome {
+        let mut scanned = 0;
+        let mut in_reach = 0;
+        let mut total = StageCounts::default();
+        let mut fallback: Option<(usize, f64)> = None;
+        let mut chosen: Option<(f64, bool)> = None;
+        let mut was_in_reach = false;
+        for h in self.hit_times(now) {
+            scanned += 1;
+            let ctx = HitTime::new(self, state, now, h);
+            if !ctx.in_reach() {
+                if was_in_reach {
+                    break; // beyond reach for good: t_e passed (Algorithm 1 line 4)
+                }
+                continue;
+            }
+            was_in_reach = true;
+            in_reach += 1;
+            let (_, counts) = ctx.sample();
+            total.merge(&counts);
+            let feasible = counts.feasible();
+            if feasible >= self.settings.min_feasible_states.max(1) || (self.settings.hit_time.is_some() && feasible > 0) {
+                chosen = Some((h, true));
+                break;
+            }
+            if feasible > 0 && fallback.map(|(n, _)| feasible > n).unwrap_or(true) {
+                fallback = Some((feasible, h));
+            }
+        }
+        let chosen = chosen.or(fallback.map(|(_, h)| (h, false)));
+        let Some((hit_time, threshold_met)) = chosen else {
+            let summary = if in_reach == 0 {
+                "the object never comes within the arm's reach".to_string()
+            } else {
+                let worst = Stage::ALL[..7]
+                    .iter()
+                    .max_by_key(|s| total.counts[**s as usize])
+                    .map(|s| s.key())
+                    .unwrap_or("");
+                format!("no feasible batting state at any of {in_reach} hit times in reach (most removed by {worst})")
+            };
+            return PlanOutcome::Infeasible(Infeasibility {
+                summary,
+                hit_times_scanned: scanned,
+                hit_times_in_reach: in_reach,
+                counts: total,
+            });
+        };
+        let ctx = HitTime::new(self, state, now, hit_time);
+        let (best, counts) = ctx.optimize();
+        match best.and_then(|c| self.build_plan(&ctx, c, counts.clone(), scanned, threshold_met)) {
+            Some(plan) => PlanOutcome::Planned(Box::new(plan)),
+            None => PlanOutcome::Infeasible(Infeasibility {
+                summary: "refinement found no feasible state".into(),
+                hit_times_scanned: scanned,
+                hit_times_in_reach: in_reach,
+                counts,
+            }),
+        }
+    }
+
+    fn build_plan(
+        &self,
+        ctx: &HitTime,
+        c: Candidate,
+        counts: StageCounts,
+        scanned: usize,
+        threshold_met: bool,
+    ) -> Option<Plan> {
+        let (theta1_dot, energy) = c.optimum?;
+        let theta_dot = [theta1_dot, c.swing.line.theta2_dot(theta1_dot)];
+        let timing = c.swing.timing(theta1_dot)?;
+        let object = ImpactObject {
+            mass: self.object.mass,
+            inertia: self.object.inertia,
+            position: ctx.object.position,
+            velocity: ctx.object.velocity,
+            angular_velocity: ctx.object.angular_velocity,
+        };
+        let impact = arm_impact(
+            &self.arm,
+            c.pose.theta,
+            theta_dot,
+            &object,
+            c.point,
+            c.normal,
+            self.restitution,
+            self.settings.impact_model,
+        );
+        let horizon = 2.0 * c.task.flight_time + 1.0;
+        let approach = closest_approach(ctx.object.position, impact.object_velocity, self.gravity, self.target, horizon);
+        Some(Plan {
+            impact_model: self.settings.impact_model,
+            energy_model: self.settings.energy_model,
+            hit_time: ctx.hit_time,
+            motion_start_time: ctx.hit_time - timing.tau,
+            timing,
+            theta: c.pose.theta,
+            theta_dot,
+            object_at_impact: ctx.object,
+            contact_point: c.point,
+            contact_normal: c.normal,
+            bat_distance: c.pose.bat_distance,
+            face: c.pose.face,
+            impact,
+            arrival_time: ctx.hit_time + approach.elapsed,
+            miss_distance: approach.distance,
+            energy,
+            feasible_theta1_dot: c.intervals.clone(),
+            normal_batting_velocity: c.normal_batting_velocity,
+            counts,
+            hit_times_scanned: scanned,
+            threshold_met,
+        })
+    }
+}
+
+fn v2(v: Vec2) -> Value {
+    json!([v.x, v.y])
+}
+
+impl Plan {
+    /// The plan as the JSON contract of `batting plan --json` (plus extra fields).
+    pub fn to_json(&self) -> Value {
+        let i = &self.impact;
+        json!({
+            "status": "planned",
+            "impact_model": self.impact_model.name(),
+            "energy_model": self.energy_model.name(),
+            "hit_time": self.hit_time,
+            "motion_start_time": self.motion_start_time,
+            "tau": self.timing.tau,
+            "tau1": self.timing.tau1,
+            "tau2": self.timing.tau2,
+            "tau1_bounds": self.timing.tau1_bounds,
+            "joint_accelerations": self.timing.accelerations,
+            "arm_state": { "theta": self.theta, "theta_dot": self.theta_dot },
+            "object_at_impact": {
+                "position": v2(self.object_at_impact.position),
+                "angle": self.object_at_impact.angle,
+                "velocity": v2(self.object_at_impact.velocity),
+                "angular_velocity": self.object_at_impact.angular_velocity,
+            },
+            "contact": {
+                "point": v2(self.contact_point),
+                "normal": v2(self.contact_normal),
+                "bat_distance": self.bat_distance,
+                "face": self.face.sign() as i32,
+            },
+            "impulse": i.normal.impulse,
+            "compression_impulse": i.normal.compression_impulse,
+            "max_energy": i.normal.max_energy,
+            "normal_mobility": i.normal.normal_mobility,
+            "normal_velocity_before": i.normal.normal_velocity_before,
+            "normal_velocity_after": i.normal.normal_velocity_after,
+            "normal_batting_velocity": self.normal_batting_velocity,
+            "batting_velocity": v2(i.batting_velocity),
+            "object_after": { "velocity": v2(i.object_velocity), "angular_velocity": i.object_angular_velocity },
+            "arm_after": { "theta_dot": i.arm_theta_dot },
+            "arrival_time": self.arrival_time,
+            "miss_distance": self.miss_distance,
+            "energy": self.energy,
+            "feasible_theta1_dot": self.feasible_theta1_dot.iter().map(|iv| [iv.lo, iv.hi]).collect::<Vec<_>>(),
+            "candidates": self.counts.to_json(),
+            "hit_times_scanned": self.hit_times_scanned,
+            "threshold_met": self.threshold_met,
+        })
+    }
+}
+
+impl Infeasibility {
+    /// The JSON of an infeasible outcome.
+    pub fn to_json(&self, problem: &Problem) -> Value {
+        let mut reason = self.counts.to_json();
+        if let Value::Object(m) = &mut reason {
+            m.insert("summary".into(), json!(self.summary));
+            m.insert("hit_times_scanned".into(), json!(self.hit_times_scanned));
+            m.insert("hit_times_in_reach".into(), json!(self.hit_times_in_reach));
+        }
+        json!({
+            "status": "infeasible",
+            "impact_model": problem.settings.impact_model.name(),
+            "energy_model": problem.settings.energy_model.name(),
+            "reason": reason,
+        })
+    }
+}

@@ -1,0 +1,315 @@
+//! Scenarios: the world, arm, object, throw, target and planner settings, read from TOML or
+//! JSON (the same tree), and the built-in ones under `scenarios/`.
+//!
+//! Every key is documented in `scenarios/README.md`. Unknown keys are errors; optional keys
+//! take the documented defaults (Table I for the arm, NOTES §0 for g and the initial pose).
+
+use crate::arm::{ArmParams, EnergyModel};
+use crate::error::{finite, finite2, non_negative, positive, range, BattingError};
+use crate::flight::ObjectState;
+use crate::impact::ImpactModel;
+use crate::math::Vec2;
+use crate::planner::{ObjectBody, PlannerSettings, Problem};
+use crate::shapes::{ObjectShape, ShapeSpec};
+use serde::{Deserialize, Serialize};
+
+/// The file tree of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Scenario name.
+    pub name: String,
+    /// Gravitational acceleration along −y (m/s²). Default 9.8 (NOTES §0).
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+    /// Energetic coefficient of restitution. Default 0.8.
+    #[serde(default = "default_restitution")]
+    pub restitution: f64,
+    /// Where the centre of mass must pass (m).
+    pub target: [f64; 2],
+    /// Arm parameters; every key optional (Table I).
+    #[serde(default)]
+    pub arm: ArmSpec,
+    /// The object.
+    pub object: ObjectSpec,
+    /// The throw.
+    pub throw: ThrowSpec,
+    /// Planner settings.
+    #[serde(default)]
+    pub planner: PlannerSpec,
+}
+
+fn default_gravity() -> f64 {
+    9.8
+}
+fn default_restitution() -> f64 {
+    0.8
+}
+
+/// `[arm]`: optional overrides of Table I.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct ArmSpec {
+    pub l1: Option<f64>,
+    pub l2: Option<f64>,
+    pub lb: Option<f64>,
+    pub d1: Option<f64>,
+    pub d2: Option<f64>,
+    pub db: Option<f64>,
+    pub m1: Option<f64>,
+    pub m2: Option<f64>,
+    pub mb: Option<f64>,
+    pub sigma1: Option<f64>,
+    pub sigma2: Option<f64>,
+    pub sigmab: Option<f64>,
+    pub sigma1_about_com: Option<bool>,
+    pub theta1_range: Option<[f64; 2]>,
+    pub theta2_range: Option<[f64; 2]>,
+    pub velocity_limits: Option<[f64; 2]>,
+    pub acceleration_limits: Option<[f64; 2]>,
+    pub initial_angles: Option<[f64; 2]>,
+}
+
+/// `[object]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// The boundary.
+    pub shape: ShapeSpec,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Moment of inertia about the centre of mass (kg·m²); default: the uniform body's.
+    pub inertia: Option<f64>,
+}
+
+/// `[throw]`: the object's state at `time`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThrowSpec {
+    /// Time of this state (s). Default 0.
+    #[serde(default)]
+    pub time: f64,
+    /// Centre of mass (m).
+    pub position: [f64; 2],
+    /// Velocity of the centre of mass (m/s).
+    pub velocity: [f64; 2],
+    /// Body angle (rad). Default 0.
+    #[serde(default)]
+    pub angle: f64,
+    /// Angular velocity (rad/s). Default 0.
+    #[serde(default)]
+    pub angular_velocity: f64,
+}
+
+/// `[planner]`: see [`PlannerSettings`] for meanings and defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct PlannerSpec {
+    pub impact_model: Option<ImpactModel>,
+    pub energy_model: Option<EnergyModel>,
+    pub planning_latency: Option<f64>,
+    pub hit_time: Option<f64>,
+    pub hit_time_step: Option<f64>,
+    pub boundary_samples: Option<usize>,
+    pub edge_samples: Option<usize>,
+    pub normals_per_vertex: Option<usize>,
+    pub min_feasible_states: Option<usize>,
+    pub refine_tolerance: Option<f64>,
+    pub scan_horizon: Option<f64>,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Everything but the throw.
+    pub problem: Problem,
+    /// Time of the throw state (s); planning starts then.
+    pub throw_time: f64,
+    /// The object's state at `throw_time`.
+    pub throw: ObjectState,
+    /// The tree it was built from.
+    pub spec: ScenarioSpec,
+}
+
+/// A built-in scenario: name, one-line description, TOML text.
+pub struct Builtin {
+    /// Name, as given to `--scenario`.
+    pub name: &'static str,
+    /// One line.
+    pub description: &'static str,
+    /// The TOML file.
+    pub toml: &'static str,
+}
+
+/// The built-in scenarios, also under `scenarios/`.
+pub const BUILTINS: [Builtin; 4] = [
+    Builtin {
+        name: "paper-ellipse",
+        description: "Figs. 5-6: the elliptic object thrown from (1.5, 0.7), target (2.0, -0.2)",
+        toml: include_str!("../../../scenarios/paper-ellipse.toml"),
+    },
+    Builtin {
+        name: "paper-polygon",
+        description: "Fig. 7: the footnote-6 polygon from (1.9, 0.9), target (1.5, 0.1)",
+        toml: include_str!("../../../scenarios/paper-polygon.toml"),
+    },
+    Builtin {
+        name: "pingpong",
+        description: "Sec. V: a ping-pong ball (2.7 g, r = 2 cm, e = 0.777) thrown from 3 m, target (2.553, 1.016)",
+        toml: include_str!("../../../scenarios/pingpong.toml"),
+    },
+    Builtin {
+        name: "hexagon",
+        description: "Sec. V: the cork hexagon (86 g, e = 0.39) thrown from 3 m, target (2.286, -0.495)",
+        toml: include_str!("../../../scenarios/hexagon.toml"),
+    },
+];
+
+/// One line from a parser's message: serde's and toml's messages can span lines.
+fn one_line(msg: &str) -> String {
+    msg.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+impl Scenario {
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Result<Scenario, BattingError> {
+        let b = BUILTINS.iter().find(|b| b.name == name).ok_or_else(|| BattingError::UnknownScenario {
+            name: name.to_string(),
+            known: BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", "),
+        })?;
+        Scenario::from_toml(b.toml)
+    }
+
+    /// Parse and validate TOML text.
+    pub fn from_toml(text: &str) -> Result<Scenario, BattingError> {
+        let spec: ScenarioSpec = toml::from_str(text).map_err(|e| BattingError::Parse(one_line(&format!("TOML: {}", e.message()))))?;
+        Scenario::from_spec(spec)
+    }
+
+    /// Parse and validate JSON text.
+    pub fn from_json(text: &str) -> Result<Scenario, BattingError> {
+        let spec: ScenarioSpec = serde_json::from_str(text).map_err(|e| BattingError::Parse(one_line(&format!("JSON: {e}"))))?;
+        Scenario::from_spec(spec)
+    }
+
+    /// Validate a parsed tree.
+    pub fn from_spec(spec: ScenarioSpec) -> Result<Scenario, BattingError> {
+        let gravity = non_negative("gravity", spec.gravity)?;
+        let restitution = finite("restitution", spec.restitution)?;
+        if !(0.0..=1.0).contains(&restitution) {
+            return Err(BattingError::field("restitution", format!("must lie in [0, 1], got {restitution}")));
+        }
+        let target = finite2("target", spec.target)?;
+        let arm = arm_from_spec(&spec.arm)?;
+        let shape = ObjectShape::from_spec(&spec.object.shape)?;
+        let mass = positive("object.mass", spec.object.mass)?;
+        let inertia = match spec.object.inertia {
+            Some(i) => positive("object.inertia", i)?,
+            None => mass * shape.as_shape().unit_inertia(),
+        };
+        let t = &spec.throw;
+        finite("throw.time", t.time)?;
+        finite2("throw.position", t.position)?;
+        finite2("throw.velocity", t.velocity)?;
+        finite("throw.angle", t.angle)?;
+        finite("throw.angular_velocity", t.angular_velocity)?;
+        let settings = settings_from_spec(&spec.planner, t.time)?;
+        Ok(Scenario {
+            name: spec.name.clone(),
+            problem: Problem {
+                gravity,
+                restitution,
+                target: Vec2::new(target[0], target[1]),
+                arm,
+                object: ObjectBody { shape, mass, inertia },
+                settings,
+            },
+            throw_time: t.time,
+            throw: ObjectState {
+                position: Vec2::new(t.position[0], t.position[1]),
+                angle: t.angle,
+                velocity: Vec2::new(t.velocity[0], t.velocity[1]),
+                angular_velocity: t.angular_velocity,
+            },
+            spec,
+        })
+    }
+
+    /// Plan from the throw state.
+    pub fn plan(&self) -> crate::planner::PlanOutcome {
+        self.problem.plan(&self.throw, self.throw_time)
+    }
+}
+
+pub(crate) fn arm_from_spec(s: &ArmSpec) -> Result<ArmParams, BattingError> {
+    let d = ArmParams::default();
+    let arm = ArmParams {
+        l1: s.l1.unwrap_or(d.l1),
+        l2: s.l2.unwrap_or(d.l2),
+        lb: s.lb.unwrap_or(d.lb),
+        d1: s.d1.unwrap_or(d.d1),
+        d2: s.d2.unwrap_or(d.d2),
+        db: s.db.unwrap_or(d.db),
+        m1: s.m1.unwrap_or(d.m1),
+        m2: s.m2.unwrap_or(d.m2),
+        mb: s.mb.unwrap_or(d.mb),
+        sigma1: s.sigma1.unwrap_or(d.sigma1),
+        sigma2: s.sigma2.unwrap_or(d.sigma2),
+        sigmab: s.sigmab.unwrap_or(d.sigmab),
+        sigma1_about_com: s.sigma1_about_com.unwrap_or(d.sigma1_about_com),
+        theta1_range: s.theta1_range.unwrap_or(d.theta1_range),
+        theta2_range: s.theta2_range.unwrap_or(d.theta2_range),
+        velocity_limits: s.velocity_limits.unwrap_or(d.velocity_limits),
+        acceleration_limits: s.acceleration_limits.unwrap_or(d.acceleration_limits),
+        initial_angles: s.initial_angles.unwrap_or(d.initial_angles),
+    };
+    arm.validate("arm")?;
+    Ok(arm)
+}
+
+fn settings_from_spec(s: &PlannerSpec, throw_time: f64) -> Result<PlannerSettings, BattingError> {
+    let d = PlannerSettings::default();
+    let impact_model = s.impact_model.unwrap_or(d.impact_model);
+    if impact_model == ImpactModel::FreeBat {
+        return Err(BattingError::field("planner.impact_model", "the planner drives an arm: use \"rigid\" or \"paper\""));
+    }
+    let settings = PlannerSettings {
+        impact_model,
+        energy_model: s.energy_model.unwrap_or(d.energy_model),
+        planning_latency: non_negative("planner.planning_latency", s.planning_latency.unwrap_or(d.planning_latency))?,
+        hit_time: s.hit_time.map(|h| finite("planner.hit_time", h)).transpose()?,
+        hit_time_step: positive("planner.hit_time_step", s.hit_time_step.unwrap_or(d.hit_time_step))?,
+        boundary_samples: s.boundary_samples.unwrap_or(d.boundary_samples),
+        edge_samples: s.edge_samples.unwrap_or(d.edge_samples),
+        normals_per_vertex: s.normals_per_vertex.unwrap_or(d.normals_per_vertex),
+        min_feasible_states: s.min_feasible_states.unwrap_or(d.min_feasible_states),
+        refine_tolerance: positive("planner.refine_tolerance", s.refine_tolerance.unwrap_or(d.refine_tolerance))?,
+        scan_horizon: positive("planner.scan_horizon", s.scan_horizon.unwrap_or(d.scan_horizon))?,
+    };
+    for (name, v) in [
+        ("planner.boundary_samples", settings.boundary_samples),
+        ("planner.edge_samples", settings.edge_samples),
+        ("planner.normals_per_vertex", settings.normals_per_vertex),
+    ] {
+        if v == 0 || v > 100_000 {
+            return Err(BattingError::field(name, format!("must be in 1..=100000, got {v}")));
+        }
+    }
+    if settings.scan_horizon / settings.hit_time_step > 1e6 {
+        return Err(BattingError::field("planner.hit_time_step", "too small for the scan horizon (over 10⁶ hit times)"));
+    }
+    if let Some(h) = settings.hit_time {
+        if h <= throw_time + settings.planning_latency {
+            return Err(BattingError::field(
+                "planner.hit_time",
+                format!("must come after throw.time + planning_latency = {}", throw_time + settings.planning_latency),
+            ));
+        }
+    }
+    let _ = range; // ranges are checked in ArmParams::validate
+    Ok(settings)
+}
