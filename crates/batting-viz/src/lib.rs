@@ -1,0 +1,1 @@
+//! Figures and the viewer (see issue 4).
