@@ -28,7 +28,9 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 pub fn run(json: bool, runs: usize) {
     let mut rows = Vec::new();
     for b in BUILTINS.iter() {
-        let Ok(scenario) = Scenario::builtin(b.name) else { continue };
+        let Ok(scenario) = Scenario::builtin(b.name) else {
+            continue;
+        };
         let _ = scenario.plan(); // warm up
         let mut times: Vec<f64> = (0..runs)
             .map(|_| {
@@ -38,7 +40,12 @@ pub fn run(json: bool, runs: usize) {
             })
             .collect();
         times.sort_by(|a, b| a.total_cmp(b));
-        rows.push((b.name, percentile(&times, 0.5), percentile(&times, 0.9), runs));
+        rows.push((
+            b.name,
+            percentile(&times, 0.5),
+            percentile(&times, 0.9),
+            runs,
+        ));
     }
     let cpu = cpu_model();
     if json {
@@ -52,7 +59,10 @@ pub fn run(json: bool, runs: usize) {
         println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
     } else {
         println!("warm planning latency, one thread, {cpu}");
-        println!("{:<14} {:>12} {:>12} {:>6}", "scenario", "median µs", "p90 µs", "runs");
+        println!(
+            "{:<14} {:>12} {:>12} {:>6}",
+            "scenario", "median µs", "p90 µs", "runs"
+        );
         for (n, m, p, r) in rows {
             println!("{n:<14} {m:>12.1} {p:>12.1} {r:>6}");
         }

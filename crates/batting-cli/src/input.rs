@@ -10,14 +10,18 @@ pub fn load_scenario(name_or_path: &str) -> Result<Scenario, BattingError> {
         return Scenario::builtin(name_or_path);
     }
     let path = Path::new(name_or_path);
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     if !path.exists() {
         if ext.is_none() {
             return Scenario::builtin(name_or_path); // reports the unknown name
         }
         return Err(BattingError::Parse(format!("{name_or_path}: no such file")));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| BattingError::Parse(format!("{name_or_path}: {e}")))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| BattingError::Parse(format!("{name_or_path}: {e}")))?;
     let parsed = match ext.as_deref() {
         Some("toml") => Scenario::from_toml(&text),
         Some("json") => Scenario::from_json(&text),

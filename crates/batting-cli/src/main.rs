@@ -79,9 +79,9 @@ fn run(cli: Cli) -> Result<u8, batting::BattingError> {
         }
         Command::Impact { json: _ } => {
             let mut text = String::new();
-            std::io::stdin()
-                .read_to_string(&mut text)
-                .map_err(|e| batting::BattingError::Parse(format!("cannot read standard input: {e}")))?;
+            std::io::stdin().read_to_string(&mut text).map_err(|e| {
+                batting::BattingError::Parse(format!("cannot read standard input: {e}"))
+            })?;
             let case = batting::case::ImpactCase::from_json(&text)?;
             let out = case.solve()?;
             let j = batting::case::outcome_json(case.impact_model, &out);

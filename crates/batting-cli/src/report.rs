@@ -33,7 +33,11 @@ pub fn plan_text(scenario: &Scenario, outcome: &PlanOutcome) -> String {
     match outcome {
         PlanOutcome::Infeasible(inf) => {
             let _ = writeln!(s, "no feasible plan: {}", inf.summary);
-            let _ = writeln!(s, "candidates removed per constraint (over {} hit times in reach):", inf.hit_times_in_reach);
+            let _ = writeln!(
+                s,
+                "candidates removed per constraint (over {} hit times in reach):",
+                inf.hit_times_in_reach
+            );
             for st in batting::planner::Stage::ALL {
                 let _ = writeln!(s, "  {:<22} {}", st.key(), inf.counts.counts[st as usize]);
             }
@@ -41,7 +45,11 @@ pub fn plan_text(scenario: &Scenario, outcome: &PlanOutcome) -> String {
         PlanOutcome::Planned(plan) => {
             let o = &plan.object_at_impact;
             let i = &plan.impact;
-            let _ = writeln!(s, "hit time            {:.4} s   (swing starts {:.4} s)", plan.hit_time, plan.motion_start_time);
+            let _ = writeln!(
+                s,
+                "hit time            {:.4} s   (swing starts {:.4} s)",
+                plan.hit_time, plan.motion_start_time
+            );
             let _ = writeln!(
                 s,
                 "object at impact    position ({:.4}, {:.4}) m, angle {:.3} rad, velocity ({:.3}, {:.3}) m/s, spin {:.3} rad/s",
@@ -73,14 +81,23 @@ pub fn plan_text(scenario: &Scenario, outcome: &PlanOutcome) -> String {
                 i.object_velocity.x, i.object_velocity.y, i.object_angular_velocity
             );
             if let Some(td) = i.arm_theta_dot {
-                let _ = writeln!(s, "arm after           θ̇ = ({:.4}, {:.4}) rad/s", td[0], td[1]);
+                let _ = writeln!(
+                    s,
+                    "arm after           θ̇ = ({:.4}, {:.4}) rad/s",
+                    td[0], td[1]
+                );
             }
             let _ = writeln!(
                 s,
                 "arrival             {:.4} s, closest approach {:.2e} m from the target",
                 plan.arrival_time, plan.miss_distance
             );
-            let _ = writeln!(s, "energy              {:.4} J ({})", plan.energy, plan.energy_model.name());
+            let _ = writeln!(
+                s,
+                "energy              {:.4} J ({})",
+                plan.energy,
+                plan.energy_model.name()
+            );
             let _ = writeln!(
                 s,
                 "feasible states     {} at this hit time ({} hit times scanned)",

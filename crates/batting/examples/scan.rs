@@ -7,7 +7,9 @@ use batting::planner::{HitTime, Stage};
 use batting::scenario::Scenario;
 
 fn main() {
-    let name = std::env::args().nth(1).unwrap_or_else(|| "paper-ellipse".into());
+    let name = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "paper-ellipse".into());
     let scenario = match Scenario::builtin(&name) {
         Ok(s) => s,
         Err(e) => {

@@ -166,27 +166,51 @@ impl ArmParams {
         range(&f("theta1_range"), self.theta1_range)?;
         range(&f("theta2_range"), self.theta2_range)?;
         if self.theta1_range[1] - self.theta1_range[0] >= TAU {
-            return Err(BattingError::field(f("theta1_range"), "must be narrower than 2π"));
+            return Err(BattingError::field(
+                f("theta1_range"),
+                "must be narrower than 2π",
+            ));
         }
         let pi = std::f64::consts::PI;
         if self.theta2_range[0] < -pi || self.theta2_range[1] > pi {
-            return Err(BattingError::field(f("theta2_range"), "must lie within [−π, π]"));
+            return Err(BattingError::field(
+                f("theta2_range"),
+                "must lie within [−π, π]",
+            ));
         }
         for k in 0..2 {
-            positive(&format!("{prefix}.velocity_limits[{k}]"), self.velocity_limits[k])?;
-            positive(&format!("{prefix}.acceleration_limits[{k}]"), self.acceleration_limits[k])?;
-            finite(&format!("{prefix}.initial_angles[{k}]"), self.initial_angles[k])?;
+            positive(
+                &format!("{prefix}.velocity_limits[{k}]"),
+                self.velocity_limits[k],
+            )?;
+            positive(
+                &format!("{prefix}.acceleration_limits[{k}]"),
+                self.acceleration_limits[k],
+            )?;
+            finite(
+                &format!("{prefix}.initial_angles[{k}]"),
+                self.initial_angles[k],
+            )?;
         }
         let [t1, t2] = self.initial_angles;
         if t1 < self.theta1_range[0] || t1 > self.theta1_range[1] {
-            return Err(BattingError::field(f("initial_angles"), "θ₁⁰ lies outside theta1_range"));
+            return Err(BattingError::field(
+                f("initial_angles"),
+                "θ₁⁰ lies outside theta1_range",
+            ));
         }
         if t2 < self.theta2_range[0] || t2 > self.theta2_range[1] {
-            return Err(BattingError::field(f("initial_angles"), "θ₂⁰ lies outside theta2_range"));
+            return Err(BattingError::field(
+                f("initial_angles"),
+                "θ₂⁰ lies outside theta2_range",
+            ));
         }
         let m = self.mass_matrix(0.0);
         if m.determinant() <= 0.0 || self.sigma2 + self.sigmab <= 0.0 {
-            return Err(BattingError::field(f("sigma1"), "the arm's mass matrix must be positive definite"));
+            return Err(BattingError::field(
+                f("sigma1"),
+                "the arm's mass matrix must be positive definite",
+            ));
         }
         Ok(())
     }
@@ -291,7 +315,13 @@ impl ArmParams {
     }
 
     /// Total mechanical energy `T + U` (J).
-    pub fn energy(&self, theta: [f64; 2], theta_dot: [f64; 2], gravity: f64, model: EnergyModel) -> f64 {
+    pub fn energy(
+        &self,
+        theta: [f64; 2],
+        theta_dot: [f64; 2],
+        gravity: f64,
+        model: EnergyModel,
+    ) -> f64 {
         self.kinetic_energy(theta, theta_dot, model) + self.potential_energy(theta, gravity)
     }
 
@@ -300,7 +330,10 @@ impl ArmParams {
         let (c1, c12) = (theta[0].cos(), (theta[0] + theta[1]).cos());
         let d = self.m2 * self.d2 + self.mb * self.db;
         let g2 = gravity * d * c12;
-        [gravity * (self.m1 * self.d1 + (self.m2 + self.mb) * self.l1) * c1 + g2, g2]
+        [
+            gravity * (self.m1 * self.d1 + (self.m2 + self.mb) * self.l1) * c1 + g2,
+            g2,
+        ]
     }
 
     /// Coriolis and centrifugal torques `C(θ, θ̇) θ̇` (N·m) for `M(θ)`.
@@ -323,14 +356,23 @@ impl ArmParams {
     /// 1 takes `+β`), putting the striking face on the contact point `p` with inward object
     /// normal `n` (unit). θ₂ follows from the corrected eq. (21) (NOTES §2 item 5): `l̂₂ = n⊥`
     /// for face −1 and `−n⊥` for face +1, so `a = l̂₂ᵀ(p − J₂)` must lie in `(l₂, l₂ + l_b]`.
-    pub fn inverse_kinematics(&self, p: Vec2, n: Vec2, branch: usize) -> Result<IkSolution, IkFailure> {
+    pub fn inverse_kinematics(
+        &self,
+        p: Vec2,
+        n: Vec2,
+        branch: usize,
+    ) -> Result<IkSolution, IkFailure> {
         let np = n.dot(&p);
         if np.abs() > self.l1 {
             return Err(IkFailure::Unreachable); // (19)
         }
         let alpha = n.y.atan2(n.x);
         let beta = (np / self.l1).clamp(-1.0, 1.0).acos();
-        let theta1_raw = if branch == 0 { alpha - beta } else { alpha + beta }; // (20)
+        let theta1_raw = if branch == 0 {
+            alpha - beta
+        } else {
+            alpha + beta
+        }; // (20)
         let face = self.face();
         let l2_hat = perp(n) * (-face.sign()); // (16) with the face's orientation
         let joint2 = unit(theta1_raw) * self.l1;
@@ -338,7 +380,9 @@ impl ArmParams {
         if !(a > self.l2 && a <= self.l2 + self.lb) {
             return Err(IkFailure::OffBat);
         }
-        let theta1 = self.theta1_in_range(theta1_raw).ok_or(IkFailure::JointRange)?;
+        let theta1 = self
+            .theta1_in_range(theta1_raw)
+            .ok_or(IkFailure::JointRange)?;
         let theta2 = wrap_angle(l2_hat.y.atan2(l2_hat.x) - theta1_raw); // (21) corrected
         if theta2 < self.theta2_range[0] || theta2 > self.theta2_range[1] {
             return Err(IkFailure::JointRange);
@@ -381,10 +425,17 @@ mod tests {
         let arm = ArmParams::default();
         let n = arm.face_normal([0.219, 1.479]);
         assert!((n - Vec2::new(0.9919, 0.1269)).norm() < 2e-4);
-        // IK from the printed contact and normal gives (0.2208, 1.4774).
+        // IK from the printed contact and normal gives (0.2208, 1.4774); β is ill-conditioned
+        // (cos β = 0.994), so 3-digit inputs move θ by ~2·10⁻³.
         let p = Vec2::new(0.4798, 0.5643);
-        let s = arm.inverse_kinematics(p, n, 1).or_else(|_| arm.inverse_kinematics(p, n, 0)).unwrap();
-        assert!((s.theta[0] - 0.219).abs() < 3e-3 && (s.theta[1] - 1.479).abs() < 3e-3);
+        let printed_normal = Vec2::new(0.992, 0.127).normalize();
+        let s = arm.inverse_kinematics(p, printed_normal, 1).unwrap();
+        assert!(
+            (s.theta[0] - 0.2208).abs() < 3e-3 && (s.theta[1] - 1.4774).abs() < 3e-3,
+            "{:?}",
+            s.theta
+        );
+        assert!((s.theta[0] - 0.219).abs() < 5e-3 && (s.theta[1] - 1.479).abs() < 5e-3);
     }
 
     #[test]

@@ -12,7 +12,9 @@
 //! is normalised; it must point from the bat into the object.
 
 use crate::error::{finite, finite2, non_negative, positive, BattingError};
-use crate::impact::{arm_impact, free_bat_impact, FreeBat, ImpactModel, ImpactObject, ImpactOutcome};
+use crate::impact::{
+    arm_impact, free_bat_impact, FreeBat, ImpactModel, ImpactObject, ImpactOutcome,
+};
 use crate::math::Vec2;
 use crate::scenario::ArmSpec;
 use serde::Deserialize;
@@ -102,7 +104,10 @@ impl ImpactCase {
     pub fn solve(&self) -> Result<ImpactOutcome, BattingError> {
         let e = finite("restitution", self.restitution)?;
         if !(0.0..=1.0).contains(&e) {
-            return Err(BattingError::field("restitution", format!("must lie in [0, 1], got {e}")));
+            return Err(BattingError::field(
+                "restitution",
+                format!("must lie in [0, 1], got {e}"),
+            ));
         }
         let o = &self.object;
         let object = ImpactObject {
@@ -120,10 +125,11 @@ impl ImpactCase {
         let n = n.normalize();
         match self.impact_model {
             ImpactModel::FreeBat => {
-                let b = self
-                    .bat
-                    .as_ref()
-                    .ok_or_else(|| BattingError::Parse("missing field `bat` (required for impact_model \"free_bat\")".into()))?;
+                let b = self.bat.as_ref().ok_or_else(|| {
+                    BattingError::Parse(
+                        "missing field `bat` (required for impact_model \"free_bat\")".into(),
+                    )
+                })?;
                 let bat = FreeBat {
                     velocity: v(finite2("bat.velocity", b.velocity)?),
                     angular_velocity: finite("bat.angular_velocity", b.angular_velocity)?,
@@ -134,16 +140,21 @@ impl ImpactCase {
                 Ok(free_bat_impact(&bat, &object, p, n, e))
             }
             model => {
-                let s = self
-                    .arm_state
-                    .as_ref()
-                    .ok_or_else(|| BattingError::Parse(format!("missing field `arm_state` (required for impact_model \"{}\")", model.name())))?;
+                let s = self.arm_state.as_ref().ok_or_else(|| {
+                    BattingError::Parse(format!(
+                        "missing field `arm_state` (required for impact_model \"{}\")",
+                        model.name()
+                    ))
+                })?;
                 let theta = finite2("arm_state.theta", s.theta)?;
                 let theta_dot = finite2("arm_state.theta_dot", s.theta_dot)?;
                 let arm = crate::scenario::arm_from_spec(&self.arm)?;
                 non_negative("arm.sigma1", arm.sigma1)?;
                 if model == ImpactModel::Paper && arm.sigma1 == 0.0 {
-                    return Err(BattingError::field("arm.sigma1", "the paper model divides by σ₁: must be positive"));
+                    return Err(BattingError::field(
+                        "arm.sigma1",
+                        "the paper model divides by σ₁: must be positive",
+                    ));
                 }
                 Ok(arm_impact(&arm, theta, theta_dot, &object, p, n, e, model))
             }

@@ -23,9 +23,18 @@ pub struct EnergyQuadratic {
 
 impl EnergyQuadratic {
     /// The energy along the velocity line at pose `theta`.
-    pub fn new(arm: &ArmParams, theta: [f64; 2], line: VelocityLine, gravity: f64, model: EnergyModel) -> Self {
+    pub fn new(
+        arm: &ArmParams,
+        theta: [f64; 2],
+        line: VelocityLine,
+        gravity: f64,
+        model: EnergyModel,
+    ) -> Self {
         let k = arm.kinetic_matrix(theta[1], model);
-        let VelocityLine { lambda1: l1, lambda2: l2 } = line;
+        let VelocityLine {
+            lambda1: l1,
+            lambda2: l2,
+        } = line;
         EnergyQuadratic {
             c0: 0.5 * k[(1, 1)] * l1 * l1 + arm.potential_energy(theta, gravity),
             c1: k[(0, 1)] * l1 + k[(1, 1)] * l1 * l2,
@@ -78,9 +87,15 @@ pub fn printed_eta_c(arm: &ArmParams, theta: [f64; 2], line: VelocityLine) -> f6
     let s = arm.sigma2 + sigmab_bar;
     let d = arm.m2 * arm.d2 + arm.mb * arm.db;
     let c = theta[1].cos();
-    let VelocityLine { lambda1: l1, lambda2: l2 } = line;
+    let VelocityLine {
+        lambda1: l1,
+        lambda2: l2,
+    } = line;
     -(s * l1 * l2 + d * arm.l1 * l1 * c)
-        / (arm.sigma1 + s * l2 * l2 + (arm.m2 + arm.mb) * arm.l1 * arm.l1 + 2.0 * d * arm.l1 * c * (1.0 + l2))
+        / (arm.sigma1
+            + s * l2 * l2
+            + (arm.m2 + arm.mb) * arm.l1 * arm.l1
+            + 2.0 * d * arm.l1 * c * (1.0 + l2))
 }
 
 #[cfg(test)]
@@ -91,7 +106,10 @@ mod tests {
     fn quadratic_matches_direct_energy() {
         let arm = ArmParams::default();
         let theta = [-0.286, 2.182];
-        let line = VelocityLine { lambda1: -3.9, lambda2: -1.2 };
+        let line = VelocityLine {
+            lambda1: -3.9,
+            lambda2: -1.2,
+        };
         for model in [EnergyModel::Physical, EnergyModel::Paper] {
             let q = EnergyQuadratic::new(&arm, theta, line, 9.8, model);
             for x in [-0.85, -0.3, 0.2] {
@@ -105,10 +123,14 @@ mod tests {
     fn physical_stationary_point_matches_notes_closed_form() {
         let arm = ArmParams::default();
         let theta = [-0.2, 2.1];
-        let line = VelocityLine { lambda1: -3.0, lambda2: -1.5 };
+        let line = VelocityLine {
+            lambda1: -3.0,
+            lambda2: -1.5,
+        };
         let m = arm.mass_matrix(theta[1]);
         let (l1, l2) = (line.lambda1, line.lambda2);
-        let eta = -l1 * (m[(0, 1)] + l2 * m[(1, 1)]) / (m[(0, 0)] + 2.0 * l2 * m[(0, 1)] + l2 * l2 * m[(1, 1)]);
+        let eta = -l1 * (m[(0, 1)] + l2 * m[(1, 1)])
+            / (m[(0, 0)] + 2.0 * l2 * m[(0, 1)] + l2 * l2 * m[(1, 1)]);
         let q = EnergyQuadratic::new(&arm, theta, line, 9.8, EnergyModel::Physical);
         assert!((q.stationary_point().unwrap() - eta).abs() < 1e-12);
     }

@@ -40,7 +40,10 @@ pub fn finite(field: &str, value: f64) -> Result<f64, BattingError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(BattingError::field(field, format!("must be finite, got {value}")))
+        Err(BattingError::field(
+            field,
+            format!("must be finite, got {value}"),
+        ))
     }
 }
 
@@ -50,7 +53,10 @@ pub fn positive(field: &str, value: f64) -> Result<f64, BattingError> {
     if value > 0.0 {
         Ok(value)
     } else {
-        Err(BattingError::field(field, format!("must be positive, got {value}")))
+        Err(BattingError::field(
+            field,
+            format!("must be positive, got {value}"),
+        ))
     }
 }
 
@@ -60,7 +66,10 @@ pub fn non_negative(field: &str, value: f64) -> Result<f64, BattingError> {
     if value >= 0.0 {
         Ok(value)
     } else {
-        Err(BattingError::field(field, format!("must not be negative, got {value}")))
+        Err(BattingError::field(
+            field,
+            format!("must not be negative, got {value}"),
+        ))
     }
 }
 
@@ -69,7 +78,10 @@ pub fn finite2(field: &str, value: [f64; 2]) -> Result<[f64; 2], BattingError> {
     if value.iter().all(|v| v.is_finite()) {
         Ok(value)
     } else {
-        Err(BattingError::field(field, format!("must be finite, got {value:?}")))
+        Err(BattingError::field(
+            field,
+            format!("must be finite, got {value:?}"),
+        ))
     }
 }
 
@@ -79,6 +91,9 @@ pub fn range(field: &str, value: [f64; 2]) -> Result<[f64; 2], BattingError> {
     if value[0] < value[1] {
         Ok(value)
     } else {
-        Err(BattingError::field(field, format!("must be an increasing range [lo, hi], got {value:?}")))
+        Err(BattingError::field(
+            field,
+            format!("must be an increasing range [lo, hi], got {value:?}"),
+        ))
     }
 }

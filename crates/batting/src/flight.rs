@@ -29,6 +29,73 @@ impl ObjectState {
     }
 }
 
+/// Quadratic air drag, `a_drag = −k |V| V` on the centre of mass (the spin is left unchanged).
+///
+/// `k = ρ C_d A / (2m)` (1/m) with air density ρ, drag coefficient C_d, frontal area A and
+/// mass m. For a ping-pong ball (ρ = 1.2 kg/m³, C_d = 0.47, r = 2 cm, m = 2.7 g)
+/// `k = 0.131`, so at 5 m/s the drag is 3.3 m/s², about a third of g.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct QuadraticDrag {
+    /// Drag constant `k` (1/m); 0 disables drag.
+    pub coefficient: f64,
+}
+
+/// Sea-level air density (kg/m³).
+pub const AIR_DENSITY: f64 = 1.2;
+
+impl QuadraticDrag {
+    /// No drag.
+    pub const NONE: QuadraticDrag = QuadraticDrag { coefficient: 0.0 };
+
+    /// From drag coefficient `cd`, frontal area `area` (m², the width seen by the flow times
+    /// the object's thickness for a 2½D object) and `mass` (kg), in air of density `AIR_DENSITY`.
+    pub fn from_body(cd: f64, area: f64, mass: f64) -> Self {
+        QuadraticDrag {
+            coefficient: AIR_DENSITY * cd * area / (2.0 * mass),
+        }
+    }
+
+    /// Acceleration of the centre of mass at velocity `v` under gravity `g` (m/s²).
+    pub fn acceleration(&self, v: Vec2, gravity: f64) -> Vec2 {
+        -v * (self.coefficient * v.norm()) - Vec2::new(0.0, gravity)
+    }
+
+    /// The state after `dt` (s, may be negative) by classical Runge-Kutta with steps of at most
+    /// `max_step` (s). Without drag this is exactly [`ObjectState::after`].
+    pub fn propagate(
+        &self,
+        state: &ObjectState,
+        dt: f64,
+        gravity: f64,
+        max_step: f64,
+    ) -> ObjectState {
+        if self.coefficient == 0.0 || dt == 0.0 {
+            return state.after(dt, gravity);
+        }
+        let steps = (dt.abs() / max_step.max(1e-9)).ceil().max(1.0) as usize;
+        let h = dt / steps as f64;
+        let (mut p, mut v) = (state.position, state.velocity);
+        for _ in 0..steps {
+            // The acceleration depends on velocity only, so each stage needs only its velocity.
+            let a1 = self.acceleration(v, gravity);
+            let v2 = v + a1 * (h / 2.0);
+            let a2 = self.acceleration(v2, gravity);
+            let v3 = v + a2 * (h / 2.0);
+            let a3 = self.acceleration(v3, gravity);
+            let v4 = v + a3 * h;
+            let a4 = self.acceleration(v4, gravity);
+            p += (v + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
+            v += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
+        }
+        ObjectState {
+            position: p,
+            angle: state.angle + state.angular_velocity * dt,
+            velocity: v,
+            angular_velocity: state.angular_velocity,
+        }
+    }
+}
+
 /// The closest approach of a ballistic centre of mass to a point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Approach {
@@ -52,9 +119,8 @@ pub fn closest_approach(
     horizon: f64,
 ) -> Approach {
     let delta = position - target;
-    let distance_at = |t: f64| {
-        (delta + velocity * t - Vec2::new(0.0, 0.5 * gravity * t * t)).norm()
-    };
+    let distance_at =
+        |t: f64| (delta + velocity * t - Vec2::new(0.0, 0.5 * gravity * t * t)).norm();
     let derivative = [
         delta.dot(&velocity),
         velocity.norm_squared() - gravity * delta.y,
@@ -95,6 +161,33 @@ mod tests {
         let s = s0.after(0.39, 9.8);
         assert!((s.position - Vec2::new(0.408, 0.423)).norm() < 6e-4);
         assert!((s.angle - 3.9).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pingpong_drag_is_a_third_of_g_at_5_m_s() {
+        let area = std::f64::consts::PI * 0.02 * 0.02;
+        let d = QuadraticDrag::from_body(0.47, area, 0.0027);
+        let a = d.acceleration(Vec2::new(5.0, 0.0), 0.0).norm();
+        assert!((a / 9.8 - 1.0 / 3.0).abs() < 0.02, "{a}");
+    }
+
+    #[test]
+    fn drag_free_propagation_is_exact_and_drag_slows() {
+        let s0 = ObjectState {
+            position: Vec2::new(1.0, 0.5),
+            angle: 0.2,
+            velocity: Vec2::new(-3.0, 2.0),
+            angular_velocity: 4.0,
+        };
+        let exact = s0.after(0.4, 9.8);
+        let none = QuadraticDrag::NONE.propagate(&s0, 0.4, 9.8, 1e-3);
+        assert_eq!(exact, none);
+        let k = QuadraticDrag { coefficient: 0.13 };
+        let dragged = k.propagate(&s0, 0.4, 9.8, 1e-3);
+        assert!(dragged.velocity.norm() < exact.velocity.norm());
+        // RK4 converges: halving the step changes the result by far less than a micrometre.
+        let finer = k.propagate(&s0, 0.4, 9.8, 5e-4);
+        assert!((finer.position - dragged.position).norm() < 1e-9);
     }
 
     #[test]

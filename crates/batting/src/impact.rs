@@ -74,7 +74,11 @@ pub struct NormalImpulse {
 
 /// Solve eqs. (5)-(8) for the normal impulse. If the bodies are not approaching
 /// (`v_n⁻ ≥ 0`) there is no impact and the impulse is zero.
-pub fn normal_impulse(normal_mobility: f64, normal_velocity_before: f64, restitution: f64) -> NormalImpulse {
+pub fn normal_impulse(
+    normal_mobility: f64,
+    normal_velocity_before: f64,
+    restitution: f64,
+) -> NormalImpulse {
     let vn = normal_velocity_before;
     if vn >= 0.0 || normal_mobility <= 0.0 {
         return NormalImpulse {
@@ -276,7 +280,13 @@ pub fn arm_impact(
 }
 
 /// Impact of a free bat (eq. (4)) at world point `p` with unit normal `n`.
-pub fn free_bat_impact(bat: &FreeBat, object: &ImpactObject, p: Vec2, n: Vec2, restitution: f64) -> ImpactOutcome {
+pub fn free_bat_impact(
+    bat: &FreeBat,
+    object: &ImpactObject,
+    p: Vec2,
+    n: Vec2,
+    restitution: f64,
+) -> ImpactOutcome {
     let r_b = p - bat.center;
     let w = object_mobility(object.mass, object.inertia, p - object.position)
         + free_bat_mobility(bat.mass, bat.inertia, r_b);
@@ -315,20 +325,33 @@ mod tests {
             velocity: Vec2::new(-3.0, -2.91),
             angular_velocity: 10.0,
         };
-        (arm, object, p, arm_normal([0.219, 1.479]))
-    }
-
-    fn arm_normal(theta: [f64; 2]) -> Vec2 {
-        ArmParams::default().face_normal(theta)
+        // The printed normal (0.992, 0.127); the arm state's own face normal (0.9919, 0.1269)
+        // differs in the 4th digit, which moves V⁺ by 2·10⁻³.
+        (arm, object, p, Vec2::new(0.992, 0.127).normalize())
     }
 
     #[test]
     fn fig7_polygon_post_impact_velocity_reproduced_by_rigid_arm() {
         let (arm, object, p, n) = polygon_case();
-        let out = arm_impact(&arm, [0.219, 1.479], [0.525, -4.884], &object, p, n, 0.8, ImpactModel::Rigid);
-        // Reported V⁺ = (5.493, −1.821); NOTES §1.3: rigid gives (5.493, −1.823), nᵀWn = 1.8024.
-        assert!((out.normal.normal_mobility - 1.8024).abs() < 2e-3);
-        assert!((out.object_velocity.x - 5.493).abs() < 1e-3);
+        let out = arm_impact(
+            &arm,
+            [0.219, 1.479],
+            [0.525, -4.884],
+            &object,
+            p,
+            n,
+            0.8,
+            ImpactModel::Rigid,
+        );
+        // Reported V⁺ = (5.493, −1.821); NOTES §1.3: rigid gives (5.493, −1.823) with the arm's
+        // share of nᵀWn = 1.8024.
+        let w_arm = arm_mobility(&arm, [0.219, 1.479], p, ImpactModel::Rigid);
+        assert!((n.dot(&(w_arm * n)) - 1.8024).abs() < 2e-3);
+        assert!(
+            (out.object_velocity.x - 5.493).abs() < 1e-3,
+            "{}",
+            out.object_velocity
+        );
         assert!((out.object_velocity.y + 1.821).abs() < 3e-3);
         // 52.455 is Δω, not ω⁺ (NOTES §2 item 17): Δω ≈ 52.56.
         assert!((out.object_angular_velocity - 10.0 - 52.56).abs() < 0.3);
@@ -337,17 +360,47 @@ mod tests {
     #[test]
     fn fig7_polygon_paper_matrix_does_not_reproduce() {
         let (arm, object, p, n) = polygon_case();
-        let out = arm_impact(&arm, [0.219, 1.479], [0.525, -4.884], &object, p, n, 0.8, ImpactModel::Paper);
-        assert!((out.normal.normal_mobility - 0.4101).abs() < 2e-3);
-        assert!((out.object_velocity.x - 5.687).abs() < 3e-3, "{}", out.object_velocity);
+        let out = arm_impact(
+            &arm,
+            [0.219, 1.479],
+            [0.525, -4.884],
+            &object,
+            p,
+            n,
+            0.8,
+            ImpactModel::Paper,
+        );
+        let w_arm = arm_mobility(&arm, [0.219, 1.479], p, ImpactModel::Paper);
+        assert!((n.dot(&(w_arm * n)) - 0.4101).abs() < 2e-3);
+        assert!(
+            (w_arm[(0, 1)] - w_arm[(1, 0)]).abs() > 0.1,
+            "the printed matrix is asymmetric"
+        );
+        assert!(
+            (out.object_velocity.x - 5.687).abs() < 3e-3,
+            "{}",
+            out.object_velocity
+        );
     }
 
     #[test]
     fn newton_law_holds_for_frictionless_impact() {
         let (arm, object, p, n) = polygon_case();
         for e in [0.0, 0.39, 0.8, 1.0] {
-            let out = arm_impact(&arm, [0.219, 1.479], [0.525, -4.884], &object, p, n, e, ImpactModel::Rigid);
-            assert!((out.normal.normal_velocity_after + e * out.normal.normal_velocity_before).abs() < 1e-12);
+            let out = arm_impact(
+                &arm,
+                [0.219, 1.479],
+                [0.525, -4.884],
+                &object,
+                p,
+                n,
+                e,
+                ImpactModel::Rigid,
+            );
+            assert!(
+                (out.normal.normal_velocity_after + e * out.normal.normal_velocity_before).abs()
+                    < 1e-12
+            );
         }
     }
 }

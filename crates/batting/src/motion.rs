@@ -161,7 +161,10 @@ impl SwingProblem {
     /// A swing problem for `arm` and pose `theta`.
     pub fn new(arm: &ArmParams, theta: [f64; 2], line: VelocityLine, time_available: f64) -> Self {
         SwingProblem {
-            delta_theta: [theta[0] - arm.initial_angles[0], theta[1] - arm.initial_angles[1]],
+            delta_theta: [
+                theta[0] - arm.initial_angles[0],
+                theta[1] - arm.initial_angles[1],
+            ],
             line,
             time_available,
             velocity_limits: arm.velocity_limits,
@@ -173,7 +176,11 @@ impl SwingProblem {
     pub fn displacement_possible(&self) -> bool {
         (0..2).all(|k| {
             self.delta_theta[k].abs()
-                <= max_displacement(self.time_available, self.velocity_limits[k], self.acceleration_limits[k])
+                <= max_displacement(
+                    self.time_available,
+                    self.velocity_limits[k],
+                    self.acceleration_limits[k],
+                )
         })
     }
 
@@ -292,7 +299,10 @@ impl SwingProblem {
         );
         let u1p = poly_scale(&t1p, 2.0);
         let u2p = poly_add(&poly_scale(&t2p, 4.0), &poly_scale(&t1p, -2.0));
-        let u3p = poly_add(&poly_scale(&p, 2.0 * self.time_available), &poly_scale(&t1p, -2.0));
+        let u3p = poly_add(
+            &poly_scale(&p, 2.0 * self.time_available),
+            &poly_scale(&t1p, -2.0),
+        );
         let sub = |u: &[f64], l: &[f64]| poly_add(u, &poly_scale(l, -1.0));
         [
             sub(&u1p, &l1p),
@@ -315,7 +325,9 @@ impl SwingProblem {
         let (t1, t2) = (dt1 / w[0], dt2 / w[1]);
         let lower = (w[0].abs() / self.acceleration_limits[0])
             .max(w[1].abs() / self.acceleration_limits[1] - 2.0 * (t1 - t2));
-        let upper = (2.0 * t1).min(4.0 * t2 - 2.0 * t1).min(2.0 * (self.time_available - t1));
+        let upper = (2.0 * t1)
+            .min(4.0 * t2 - 2.0 * t1)
+            .min(2.0 * (self.time_available - t1));
         let tau1 = 0.5 * (lower + upper);
         let tau = t1 + 0.5 * tau1;
         let tau2 = tau1 + 2.0 * (t1 - t2);
@@ -358,7 +370,11 @@ fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
 /// The joint angles, velocities and accelerations of a bang-coast swing at `elapsed`
 /// seconds after its start (rad, rad/s, rad/s²); before 0 the arm rests at `θ⁰`, and the
 /// profile is extended past the impact by coasting.
-pub fn swing_state(initial: [f64; 2], timing: &SwingTiming, elapsed: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+pub fn swing_state(
+    initial: [f64; 2],
+    timing: &SwingTiming,
+    elapsed: f64,
+) -> ([f64; 2], [f64; 2], [f64; 2]) {
     let mut theta = initial;
     let mut rate = [0.0; 2];
     let mut accel = [0.0; 2];
@@ -401,7 +417,10 @@ mod tests {
         let theta = [-0.052, 2.163];
         let (w1, w2) = (-0.352, -4.769);
         // Any line through (w1, w2) will do for timing; use slope 0.
-        let line = VelocityLine { lambda1: w2, lambda2: 0.0 };
+        let line = VelocityLine {
+            lambda1: w2,
+            lambda2: 0.0,
+        };
         let swing = SwingProblem::new(&arm, theta, line, 0.3 - 0.0052);
         let t = swing.timing(w1).expect("feasible");
         assert!((t.tau1 - 0.2146).abs() < 5e-4, "tau1 = {}", t.tau1);
@@ -413,7 +432,10 @@ mod tests {
     #[test]
     fn profile_reaches_pose_and_velocity_at_impact() {
         let arm = ArmParams::default();
-        let line = VelocityLine { lambda1: -4.769, lambda2: 0.0 };
+        let line = VelocityLine {
+            lambda1: -4.769,
+            lambda2: 0.0,
+        };
         let swing = SwingProblem::new(&arm, [-0.052, 2.163], line, 0.3);
         let t = swing.timing(-0.352).unwrap();
         let (theta, rate, _) = swing_state(arm.initial_angles, &t, t.tau);

@@ -13,7 +13,9 @@
 use crate::arm::{ArmParams, EnergyModel, Face, IkFailure, IkSolution};
 use crate::energy::EnergyQuadratic;
 use crate::flight::{closest_approach, ObjectState};
-use crate::impact::{arm_impact, arm_mobility, object_mobility, ImpactModel, ImpactObject, ImpactOutcome};
+use crate::impact::{
+    arm_impact, arm_mobility, object_mobility, ImpactModel, ImpactObject, ImpactOutcome,
+};
 use crate::math::{rotation, Vec2};
 use crate::motion::{Interval, SwingProblem, SwingTiming, VelocityLine};
 use crate::shapes::{ObjectShape, Patch, SamplingDensity};
@@ -255,7 +257,8 @@ impl<'a> HitTime<'a> {
     /// Whether the object can touch the bat at all (a bounding-circle test).
     pub fn in_reach(&self) -> bool {
         let arm = &self.problem.arm;
-        let reach = arm.l1 + arm.l2 + arm.lb + self.problem.object.shape.as_shape().bounding_radius();
+        let reach =
+            arm.l1 + arm.l2 + arm.lb + self.problem.object.shape.as_shape().bounding_radius();
         self.object.position.norm() <= reach && self.time_available > 0.0
     }
 
@@ -282,12 +285,22 @@ impl<'a> HitTime<'a> {
                 }
             };
             stages[branch] = Stage::SwingTime;
-            let dummy = VelocityLine { lambda1: 0.0, lambda2: 0.0 };
-            if !SwingProblem::new(arm, pose.theta, dummy, self.time_available).displacement_possible() {
+            let dummy = VelocityLine {
+                lambda1: 0.0,
+                lambda2: 0.0,
+            };
+            if !SwingProblem::new(arm, pose.theta, dummy, self.time_available)
+                .displacement_possible()
+            {
                 continue;
             }
             stages[branch] = Stage::TaskDiscriminant;
-            let roots = task_roots(self.object.velocity, n, problem.target - self.object.position, problem.gravity);
+            let roots = task_roots(
+                self.object.velocity,
+                n,
+                problem.target - self.object.position,
+                problem.gravity,
+            );
             if roots.is_empty() {
                 continue;
             }
@@ -296,7 +309,9 @@ impl<'a> HitTime<'a> {
             let w = object_mobility(problem.object.mass, problem.object.inertia, r_o)
                 + arm_mobility(arm, pose.theta, p, problem.settings.impact_model);
             let normal_mobility = n.dot(&(w * n));
-            let object_normal_velocity = n.dot(&(self.object.velocity + crate::math::perp(r_o) * self.object.angular_velocity));
+            let object_normal_velocity = n.dot(
+                &(self.object.velocity + crate::math::perp(r_o) * self.object.angular_velocity),
+            );
             let j = arm.contact_jacobian(pose.theta, p).transpose() * n;
             for (root_index, root) in roots.iter().enumerate() {
                 if !root.is_valid() || normal_mobility <= 0.0 {
@@ -315,7 +330,13 @@ impl<'a> HitTime<'a> {
                 };
                 let swing = SwingProblem::new(arm, pose.theta, line, self.time_available);
                 let intervals = swing.feasible_theta1_dot();
-                let quadratic = EnergyQuadratic::new(arm, pose.theta, line, problem.gravity, problem.settings.energy_model);
+                let quadratic = EnergyQuadratic::new(
+                    arm,
+                    pose.theta,
+                    line,
+                    problem.gravity,
+                    problem.settings.energy_model,
+                );
                 let optimum = intervals
                     .iter()
                     .map(|iv| quadratic.minimize(*iv, FEASIBILITY_MARGIN))
@@ -383,7 +404,12 @@ impl<'a> HitTime<'a> {
         let mut best: Option<Candidate> = None;
         let offer = |c: Candidate, best: &mut Option<Candidate>| {
             let e = c.optimum.map(|o| o.1).unwrap_or(f64::INFINITY);
-            if best.as_ref().and_then(|b| b.optimum).map(|o| e < o.1).unwrap_or(true) {
+            if best
+                .as_ref()
+                .and_then(|b| b.optimum)
+                .map(|o| e < o.1)
+                .unwrap_or(true)
+            {
                 *best = Some(c);
             }
         };
@@ -393,7 +419,11 @@ impl<'a> HitTime<'a> {
             let count = row.len();
             let mut keys: Vec<(usize, usize)> = row
                 .iter()
-                .flat_map(|(_, cs)| cs.iter().filter(|c| c.optimum.is_some()).map(|c| (c.branch, c.root)))
+                .flat_map(|(_, cs)| {
+                    cs.iter()
+                        .filter(|c| c.optimum.is_some())
+                        .map(|c| (c.branch, c.root))
+                })
                 .collect();
             keys.sort();
             keys.dedup();
@@ -408,9 +438,15 @@ impl<'a> HitTime<'a> {
                     .collect();
                 let mut best_index = None;
                 for (i, (_, cs)) in row.iter().enumerate() {
-                    if let Some(c) = cs.iter().find(|c| (c.branch, c.root) == key && c.optimum.is_some()) {
+                    if let Some(c) = cs
+                        .iter()
+                        .find(|c| (c.branch, c.root) == key && c.optimum.is_some())
+                    {
                         offer(c.clone(), &mut best);
-                        if best_index.map(|b: usize| energy[i] < energy[b]).unwrap_or(true) {
+                        if best_index
+                            .map(|b: usize| energy[i] < energy[b])
+                            .unwrap_or(true)
+                        {
                             best_index = Some(i);
                         }
                     }
@@ -431,11 +467,20 @@ impl<'a> HitTime<'a> {
                 for i in 0..count {
                     for step in [-1isize, 1] {
                         let j = i as isize + step;
-                        let jj = if periodic { j.rem_euclid(count as isize) } else { j };
-                        if !(0..count as isize).contains(&jj) || energy[i].is_none() || energy[jj as usize].is_some() {
+                        let jj = if periodic {
+                            j.rem_euclid(count as isize)
+                        } else {
+                            j
+                        };
+                        if !(0..count as isize).contains(&jj)
+                            || energy[i].is_none()
+                            || energy[jj as usize].is_some()
+                        {
                             continue;
                         }
-                        let Some(s_out) = neighbour(i, step) else { continue };
+                        let Some(s_out) = neighbour(i, step) else {
+                            continue;
+                        };
                         let (mut s_in, mut s_out) = (row[i].0, s_out);
                         while (s_out - s_in).abs() > tol {
                             let mid = 0.5 * (s_in + s_out);
@@ -605,7 +650,9 @@ impl Problem {
             let (_, counts) = ctx.sample();
             total.merge(&counts);
             let feasible = counts.feasible();
-            if feasible >= self.settings.min_feasible_states.max(1) || (self.settings.hit_time.is_some() && feasible > 0) {
+            if feasible >= self.settings.min_feasible_states.max(1)
+                || (self.settings.hit_time.is_some() && feasible > 0)
+            {
                 chosen = Some((h, true));
                 break;
             }
@@ -674,7 +721,13 @@ impl Problem {
             self.settings.impact_model,
         );
         let horizon = 2.0 * c.task.flight_time + 1.0;
-        let approach = closest_approach(ctx.object.position, impact.object_velocity, self.gravity, self.target, horizon);
+        let approach = closest_approach(
+            ctx.object.position,
+            impact.object_velocity,
+            self.gravity,
+            self.target,
+            horizon,
+        );
         Some(Plan {
             impact_model: self.settings.impact_model,
             energy_model: self.settings.energy_model,

@@ -177,22 +177,30 @@ fn one_line(msg: &str) -> String {
 impl Scenario {
     /// A built-in scenario by name.
     pub fn builtin(name: &str) -> Result<Scenario, BattingError> {
-        let b = BUILTINS.iter().find(|b| b.name == name).ok_or_else(|| BattingError::UnknownScenario {
-            name: name.to_string(),
-            known: BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", "),
+        let b = BUILTINS.iter().find(|b| b.name == name).ok_or_else(|| {
+            BattingError::UnknownScenario {
+                name: name.to_string(),
+                known: BUILTINS
+                    .iter()
+                    .map(|b| b.name)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            }
         })?;
         Scenario::from_toml(b.toml)
     }
 
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, BattingError> {
-        let spec: ScenarioSpec = toml::from_str(text).map_err(|e| BattingError::Parse(one_line(&format!("TOML: {}", e.message()))))?;
+        let spec: ScenarioSpec = toml::from_str(text)
+            .map_err(|e| BattingError::Parse(one_line(&format!("TOML: {}", e.message()))))?;
         Scenario::from_spec(spec)
     }
 
     /// Parse and validate JSON text.
     pub fn from_json(text: &str) -> Result<Scenario, BattingError> {
-        let spec: ScenarioSpec = serde_json::from_str(text).map_err(|e| BattingError::Parse(one_line(&format!("JSON: {e}"))))?;
+        let spec: ScenarioSpec = serde_json::from_str(text)
+            .map_err(|e| BattingError::Parse(one_line(&format!("JSON: {e}"))))?;
         Scenario::from_spec(spec)
     }
 
@@ -201,7 +209,10 @@ impl Scenario {
         let gravity = non_negative("gravity", spec.gravity)?;
         let restitution = finite("restitution", spec.restitution)?;
         if !(0.0..=1.0).contains(&restitution) {
-            return Err(BattingError::field("restitution", format!("must lie in [0, 1], got {restitution}")));
+            return Err(BattingError::field(
+                "restitution",
+                format!("must lie in [0, 1], got {restitution}"),
+            ));
         }
         let target = finite2("target", spec.target)?;
         let arm = arm_from_spec(&spec.arm)?;
@@ -225,7 +236,11 @@ impl Scenario {
                 restitution,
                 target: Vec2::new(target[0], target[1]),
                 arm,
-                object: ObjectBody { shape, mass, inertia },
+                object: ObjectBody {
+                    shape,
+                    mass,
+                    inertia,
+                },
                 settings,
             },
             throw_time: t.time,
@@ -275,20 +290,38 @@ fn settings_from_spec(s: &PlannerSpec, throw_time: f64) -> Result<PlannerSetting
     let d = PlannerSettings::default();
     let impact_model = s.impact_model.unwrap_or(d.impact_model);
     if impact_model == ImpactModel::FreeBat {
-        return Err(BattingError::field("planner.impact_model", "the planner drives an arm: use \"rigid\" or \"paper\""));
+        return Err(BattingError::field(
+            "planner.impact_model",
+            "the planner drives an arm: use \"rigid\" or \"paper\"",
+        ));
     }
     let settings = PlannerSettings {
         impact_model,
         energy_model: s.energy_model.unwrap_or(d.energy_model),
-        planning_latency: non_negative("planner.planning_latency", s.planning_latency.unwrap_or(d.planning_latency))?,
-        hit_time: s.hit_time.map(|h| finite("planner.hit_time", h)).transpose()?,
-        hit_time_step: positive("planner.hit_time_step", s.hit_time_step.unwrap_or(d.hit_time_step))?,
+        planning_latency: non_negative(
+            "planner.planning_latency",
+            s.planning_latency.unwrap_or(d.planning_latency),
+        )?,
+        hit_time: s
+            .hit_time
+            .map(|h| finite("planner.hit_time", h))
+            .transpose()?,
+        hit_time_step: positive(
+            "planner.hit_time_step",
+            s.hit_time_step.unwrap_or(d.hit_time_step),
+        )?,
         boundary_samples: s.boundary_samples.unwrap_or(d.boundary_samples),
         edge_samples: s.edge_samples.unwrap_or(d.edge_samples),
         normals_per_vertex: s.normals_per_vertex.unwrap_or(d.normals_per_vertex),
         min_feasible_states: s.min_feasible_states.unwrap_or(d.min_feasible_states),
-        refine_tolerance: positive("planner.refine_tolerance", s.refine_tolerance.unwrap_or(d.refine_tolerance))?,
-        scan_horizon: positive("planner.scan_horizon", s.scan_horizon.unwrap_or(d.scan_horizon))?,
+        refine_tolerance: positive(
+            "planner.refine_tolerance",
+            s.refine_tolerance.unwrap_or(d.refine_tolerance),
+        )?,
+        scan_horizon: positive(
+            "planner.scan_horizon",
+            s.scan_horizon.unwrap_or(d.scan_horizon),
+        )?,
     };
     for (name, v) in [
         ("planner.boundary_samples", settings.boundary_samples),
@@ -296,17 +329,26 @@ fn settings_from_spec(s: &PlannerSpec, throw_time: f64) -> Result<PlannerSetting
         ("planner.normals_per_vertex", settings.normals_per_vertex),
     ] {
         if v == 0 || v > 100_000 {
-            return Err(BattingError::field(name, format!("must be in 1..=100000, got {v}")));
+            return Err(BattingError::field(
+                name,
+                format!("must be in 1..=100000, got {v}"),
+            ));
         }
     }
     if settings.scan_horizon / settings.hit_time_step > 1e6 {
-        return Err(BattingError::field("planner.hit_time_step", "too small for the scan horizon (over 10⁶ hit times)"));
+        return Err(BattingError::field(
+            "planner.hit_time_step",
+            "too small for the scan horizon (over 10⁶ hit times)",
+        ));
     }
     if let Some(h) = settings.hit_time {
         if h <= throw_time + settings.planning_latency {
             return Err(BattingError::field(
                 "planner.hit_time",
-                format!("must come after throw.time + planning_latency = {}", throw_time + settings.planning_latency),
+                format!(
+                    "must come after throw.time + planning_latency = {}",
+                    throw_time + settings.planning_latency
+                ),
             ));
         }
     }

@@ -253,7 +253,10 @@ impl Polygon {
         if vertices.len() < 3 {
             return Err(BattingError::field(
                 FIELD,
-                format!("a polygon needs at least 3 vertices, got {}", vertices.len()),
+                format!(
+                    "a polygon needs at least 3 vertices, got {}",
+                    vertices.len()
+                ),
             ));
         }
         let mut pts = Vec::with_capacity(vertices.len());

@@ -35,7 +35,12 @@ impl TaskRoot {
 }
 
 /// The coefficients `(A, B, C)` of the task quadratic in `c` (NOTES §2 item 3).
-pub fn task_coefficients(velocity_before: Vec2, normal: Vec2, q: Vec2, gravity: f64) -> (f64, f64, f64) {
+pub fn task_coefficients(
+    velocity_before: Vec2,
+    normal: Vec2,
+    q: Vec2,
+    gravity: f64,
+) -> (f64, f64, f64) {
     let v = velocity_before;
     let n_cross_q = cross(normal, q);
     let v_cross_q = cross(v, q);
@@ -97,7 +102,9 @@ pub fn task_roots(velocity_before: Vec2, normal: Vec2, q: Vec2, gravity: f64) ->
     }
     cs.retain(|x| x.is_finite());
     cs.sort_by(|x, y| x.total_cmp(y));
-    cs.into_iter().map(|x| root(velocity_before, normal, q, x)).collect()
+    cs.into_iter()
+        .map(|x| root(velocity_before, normal, q, x))
+        .collect()
 }
 
 /// The pre-impact normal batting velocity that produces the speed change `c` (inverting
@@ -119,7 +126,11 @@ mod tests {
     #[test]
     fn printed_13_has_the_wrong_sign_notes_counterexample() {
         // NOTES §2 item 3: V⁻ = (−3, −1), n = (0.8, 0.6), q = (1, 1).
-        let (v, n, q) = (Vec2::new(-3.0, -1.0), Vec2::new(0.8, 0.6), Vec2::new(1.0, 1.0));
+        let (v, n, q) = (
+            Vec2::new(-3.0, -1.0),
+            Vec2::new(0.8, 0.6),
+            Vec2::new(1.0, 1.0),
+        );
         assert!((discriminant(v, n, q, 9.8) + 2.136).abs() < 1e-3);
         assert!((printed_discriminant(v, n, q, 9.8) - 11.816).abs() < 1e-3);
         assert!(task_roots(v, n, q, 9.8).is_empty());
