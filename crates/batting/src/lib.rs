@@ -24,15 +24,21 @@
 //! | [`energy`] | Sec. III-E: the minimum-energy arm state |
 //! | [`planner`] | Algorithm 1 with a known object state |
 //! | [`scenario`] | scenario files and the built-in scenarios |
+//! | [`camera`] | Sec. V: the camera, with lens distortion |
+//! | [`estimate`] | Sec. V, Algorithm 1 lines 2-3: the extended Kalman filter |
+//! | [`sim`] | Sec. V, Table II: the experiment in simulation |
+//! | [`case`] | one impact case (`batting impact`) |
 //!
 //! The library is pure: no printing, no file I/O, deterministic.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod arm;
+pub mod camera;
 pub mod case;
 pub mod energy;
 pub mod error;
+pub mod estimate;
 pub mod flight;
 pub mod impact;
 pub mod math;
@@ -40,6 +46,7 @@ pub mod motion;
 pub mod planner;
 pub mod scenario;
 pub mod shapes;
+pub mod sim;
 pub mod task;
 
 pub use error::BattingError;
