@@ -125,30 +125,47 @@ pub fn free_bat_mobility(mass: f64, inertia: f64, r_b: Vec2) -> Matrix2<f64> {
 pub fn arm_mobility(arm: &ArmParams, theta: [f64; 2], p: Vec2, model: ImpactModel) -> Matrix2<f64> {
     match model {
         ImpactModel::Paper => {
-            let (l1h, l2h) = arm.link_directions(theta);
-            let a = l2h.dot(&(p - arm.joint2(theta)));
-            let (l1p, l2p) = (perp(l1h), perp(l2h));
-            let (sb2, sbb) = paper_link_inertias(arm, theta);
-            l1p * (l1p * arm.l1 + l2p * a).transpose() * (arm.l1 / arm.sigma1)
-                + l2p * l2p.transpose() * (a * a / (sb2 + sbb))
+            let t = PaperArmTerms::new(arm, theta, p);
+            let (l1p, l2p) = (perp(t.l1_hat), perp(t.l2_hat));
+            l1p * (l1p * arm.l1 + l2p * t.a).transpose() * (arm.l1 / arm.sigma1)
+                + l2p * l2p.transpose() * (t.a * t.a / t.link2_inertia)
         }
         ImpactModel::Rigid | ImpactModel::FreeBat => {
             let j = arm.contact_jacobian(theta, p);
-            let m_inv = arm
-                .mass_matrix(theta[1])
-                .try_inverse()
-                .unwrap_or_else(Matrix2::zeros);
-            j * m_inv * j.transpose()
+            j * inverse_mass_matrix(arm, theta) * j.transpose()
         }
     }
 }
 
-/// `(σ̄₂, σ̄_b)` as printed in Sec. III-C (kg·m²).
-fn paper_link_inertias(arm: &ArmParams, theta: [f64; 2]) -> (f64, f64) {
-    let (l1h, l2h) = arm.link_directions(theta);
-    let sigma2_bar = arm.sigma2 + arm.m2 * arm.l1 * arm.l1;
-    let sigmab_bar = arm.sigmab + arm.mb * (l1h * arm.l1 + l2h * arm.db).norm_squared();
-    (sigma2_bar, sigmab_bar)
+/// `M(θ)⁻¹` (1/(kg·m²)); `ArmParams::validate` guarantees `M` is positive definite.
+fn inverse_mass_matrix(arm: &ArmParams, theta: [f64; 2]) -> Matrix2<f64> {
+    arm.mass_matrix(theta[1])
+        .try_inverse()
+        .unwrap_or_else(Matrix2::zeros)
+}
+
+/// The quantities of the printed Sec. III-C arm model at one pose and contact point.
+struct PaperArmTerms {
+    l1_hat: Vec2,
+    l2_hat: Vec2,
+    /// `a = l̂₂ᵀ(p − J₂)` (m).
+    a: f64,
+    /// `σ̄₂ + σ̄_b` with `σ̄₂ = σ₂ + m₂l₁²`, `σ̄_b = σ_b + m_b‖l₁l̂₁ + d_b l̂₂‖²` (kg·m²).
+    link2_inertia: f64,
+}
+
+impl PaperArmTerms {
+    fn new(arm: &ArmParams, theta: [f64; 2], p: Vec2) -> Self {
+        let (l1_hat, l2_hat) = arm.link_directions(theta);
+        let sigma2_bar = arm.sigma2 + arm.m2 * arm.l1 * arm.l1;
+        let sigmab_bar = arm.sigmab + arm.mb * (l1_hat * arm.l1 + l2_hat * arm.db).norm_squared();
+        PaperArmTerms {
+            l1_hat,
+            l2_hat,
+            a: l2_hat.dot(&(p - arm.joint2(theta))),
+            link2_inertia: sigma2_bar + sigmab_bar,
+        }
+    }
 }
 
 /// Joint-velocity jump of the arm for an impulse `impulse · n` on the object (so `−impulse · n`
@@ -164,21 +181,15 @@ pub fn arm_velocity_change(
     let force = n * impulse;
     match model {
         ImpactModel::Paper => {
-            let (l1h, l2h) = arm.link_directions(theta);
-            let a = l2h.dot(&(p - arm.joint2(theta)));
-            let (sb2, sbb) = paper_link_inertias(arm, theta);
+            let t = PaperArmTerms::new(arm, theta, p);
             [
-                -(arm.l1 / arm.sigma1) * cross(l1h, force),
-                -(a / (sb2 + sbb)) * cross(l2h, force),
+                -(arm.l1 / arm.sigma1) * cross(t.l1_hat, force),
+                -(t.a / t.link2_inertia) * cross(t.l2_hat, force),
             ]
         }
         ImpactModel::Rigid | ImpactModel::FreeBat => {
             let j = arm.contact_jacobian(theta, p);
-            let m_inv = arm
-                .mass_matrix(theta[1])
-                .try_inverse()
-                .unwrap_or_else(Matrix2::zeros);
-            let d = -(m_inv * j.transpose() * force);
+            let d = -(inverse_mass_matrix(arm, theta) * j.transpose() * force);
             [d.x, d.y]
         }
     }
@@ -330,22 +341,20 @@ mod tests {
         (arm, object, p, Vec2::new(0.992, 0.127).normalize())
     }
 
+    /// The Fig. 7 polygon struck at the printed arm state with e = 0.8: the outcome and the
+    /// arm's share of W.
+    fn polygon_impact(model: ImpactModel) -> (ImpactOutcome, Matrix2<f64>, Vec2) {
+        let (arm, object, p, n) = polygon_case();
+        let (theta, theta_dot) = ([0.219, 1.479], [0.525, -4.884]);
+        let out = arm_impact(&arm, theta, theta_dot, &object, p, n, 0.8, model);
+        (out, arm_mobility(&arm, theta, p, model), n)
+    }
+
     #[test]
     fn fig7_polygon_post_impact_velocity_reproduced_by_rigid_arm() {
-        let (arm, object, p, n) = polygon_case();
-        let out = arm_impact(
-            &arm,
-            [0.219, 1.479],
-            [0.525, -4.884],
-            &object,
-            p,
-            n,
-            0.8,
-            ImpactModel::Rigid,
-        );
+        let (out, w_arm, n) = polygon_impact(ImpactModel::Rigid);
         // Reported V⁺ = (5.493, −1.821); NOTES §1.3: rigid gives (5.493, −1.823) with the arm's
         // share of nᵀWn = 1.8024.
-        let w_arm = arm_mobility(&arm, [0.219, 1.479], p, ImpactModel::Rigid);
         assert!((n.dot(&(w_arm * n)) - 1.8024).abs() < 2e-3);
         assert!(
             (out.object_velocity.x - 5.493).abs() < 1e-3,
@@ -359,18 +368,8 @@ mod tests {
 
     #[test]
     fn fig7_polygon_paper_matrix_does_not_reproduce() {
-        let (arm, object, p, n) = polygon_case();
-        let out = arm_impact(
-            &arm,
-            [0.219, 1.479],
-            [0.525, -4.884],
-            &object,
-            p,
-            n,
-            0.8,
-            ImpactModel::Paper,
-        );
-        let w_arm = arm_mobility(&arm, [0.219, 1.479], p, ImpactModel::Paper);
+        let (out, w_arm, n) = polygon_impact(ImpactModel::Paper);
+        // NOTES §1.3: the printed matrix gives nᵀW_arm n = 0.4101 and V⁺ₓ = 5.687, not 5.493.
         assert!((n.dot(&(w_arm * n)) - 0.4101).abs() < 2e-3);
         assert!(
             (w_arm[(0, 1)] - w_arm[(1, 0)]).abs() > 0.1,
