@@ -138,7 +138,7 @@ pub fn arm_mobility(arm: &ArmParams, theta: [f64; 2], p: Vec2, model: ImpactMode
 }
 
 /// `M(θ)⁻¹` (1/(kg·m²)); `ArmParams::validate` guarantees `M` is positive definite.
-fn inverse_mass_matrix(arm: &ArmParams, theta: [f64; 2]) -> Matrix2<f64> {
+pub(crate) fn inverse_mass_matrix(arm: &ArmParams, theta: [f64; 2]) -> Matrix2<f64> {
     arm.mass_matrix(theta[1])
         .try_inverse()
         .unwrap_or_else(Matrix2::zeros)

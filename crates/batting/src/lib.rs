@@ -18,6 +18,7 @@
 //! | [`shapes`] | Sec. III-B, eqs. (22)-(23): ellipse, convex polygon, circle |
 //! | [`flight`] | eq. (11): ballistic flight |
 //! | [`impact`] | Sec. II and III-C: frictionless impact, energetic restitution |
+//! | [`friction`] | Sec. VI (future work): impact with Coulomb friction |
 //! | [`task`] | eqs. (10)-(14): the normal batting velocity that reaches the target |
 //! | [`arm`] | Sec. III-A, III-C, III-E, Table I: kinematics, Jacobian, mass matrix, energy |
 //! | [`motion`] | Sec. III-D (NOTES §3): bang-coast swing and feasible joint velocities |
@@ -40,6 +41,7 @@ pub mod energy;
 pub mod error;
 pub mod estimate;
 pub mod flight;
+pub mod friction;
 pub mod impact;
 pub mod math;
 pub mod motion;

@@ -1,0 +1,329 @@
+//! Planar impact **with Coulomb friction** (the paper's future work, Sec. VI), for the reality
+//! gap of the simulated experiment and for studying how much friction changes a plan's outcome.
+//!
+//! The frictionless model of [`crate::impact`] is the case `μ = 0`. With friction the impulse
+//! `I = p_n n̂ + p_t t̂` (`t̂ = n̂⊥`) is traced as a function of the normal impulse `p_n`
+//! (Stronge's method, after Routh): the contact velocity `v = v_o − v_b` changes as
+//! `dv = W dI` (eq. (3)); while the contact slides, `dp_t = −μ sgn(v_t) dp_n`; when `v_t`
+//! reaches zero the contact sticks if the ratio `r = −W_tn/W_tt` needed to keep `v_t = 0` is
+//! within the friction cone (`|r| ≤ μ`), and otherwise slides on in the direction of
+//! `sgn(W_tn)` (slip reversal). Compression ends at `v_n = 0`; restitution ends once the work of
+//! the normal impulse recovers `e²` of what compression absorbed (the energetic coefficient of
+//! Sec. II-B; with friction this is what keeps the energy from increasing, which Newton's law
+//! does not guarantee).
+//!
+//! Each phase is linear in `p_n`, so the trace is exact: no integration step.
+
+use crate::arm::ArmParams;
+use crate::impact::{
+    arm_mobility, inverse_mass_matrix, object_mobility, ImpactModel, ImpactObject,
+};
+use crate::math::{cross, perp, Vec2};
+use nalgebra::{Matrix2, Vector2};
+
+/// How the contact ended the impact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FinalContact {
+    /// Sliding throughout (or frictionless).
+    Sliding,
+    /// The tangential velocity reached zero and stayed there.
+    Sticking,
+    /// The tangential velocity reached zero and reversed.
+    Reversed,
+}
+
+/// The frictional impulse and its bookkeeping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionalImpulse {
+    /// Impulse on the object, world frame (N·s).
+    pub impulse: Vec2,
+    /// Normal component `p_n` (N·s).
+    pub normal_impulse: f64,
+    /// Tangential component `p_t` along `t̂ = n̂⊥` (N·s).
+    pub tangential_impulse: f64,
+    /// Contact velocity after the impact, world frame (m/s).
+    pub velocity_after: Vec2,
+    /// Work of the normal impulse during compression (J, ≤ 0).
+    pub compression_work: f64,
+    /// How the contact ended.
+    pub final_contact: FinalContact,
+}
+
+/// Phases at most: slide, stick or reverse, then restitution splits each once. A trace
+/// needing more has a degenerate `W`.
+const MAX_SEGMENTS: usize = 16;
+
+/// Relative size below which the tangential velocity counts as zero: rounding of
+/// `v_t + a_t Δp` near its root is about `1e-15` of the speeds involved.
+const STICK_TOLERANCE: f64 = 1e-12;
+
+/// Trace the impulse of a frictional impact.
+///
+/// `mobility` is `W` (1/kg), `normal` the unit contact normal from the bat into the object,
+/// `velocity_before` the contact velocity `v_o − v_b` (m/s), `restitution` the energetic `e`,
+/// `friction` the Coulomb coefficient `μ ≥ 0`. Returns `None` when the bodies are separating
+/// (`v_n ≥ 0`) or when friction jams the contact (`dv_n/dp_n ≤ 0` while compressing, which a
+/// positive-definite `W` with small enough μ excludes).
+pub fn frictional_impulse(
+    mobility: &Matrix2<f64>,
+    normal: Vec2,
+    velocity_before: Vec2,
+    restitution: f64,
+    friction: f64,
+) -> Option<FrictionalImpulse> {
+    let n = normal;
+    let t = perp(n);
+    let w = mobility;
+    let (wnn, wnt) = (n.dot(&(w * n)), n.dot(&(w * t)));
+    let (wtn, wtt) = (t.dot(&(w * n)), t.dot(&(w * t)));
+    let mut vn = n.dot(&velocity_before);
+    let mut vt = t.dot(&velocity_before);
+    if vn >= 0.0 {
+        return None;
+    }
+    let scale = velocity_before.norm().max(f64::MIN_POSITIVE);
+    let (mut pn, mut pt) = (0.0, 0.0);
+    let mut compressing = true;
+    let mut work = 0.0; // ∫ v_n dp_n in the current phase
+    let mut compression_work = 0.0;
+    let mut target = 0.0; // restitution work to recover
+    let mut final_contact = FinalContact::Sliding;
+    let mut stuck = false;
+    for _ in 0..MAX_SEGMENTS {
+        // Tangential impulse per unit normal impulse in this segment.
+        let ratio = if friction == 0.0 {
+            0.0
+        } else if stuck || vt.abs() <= STICK_TOLERANCE * scale {
+            let r = if wtt > 0.0 { -wtn / wtt } else { 0.0 };
+            if r.abs() <= friction {
+                stuck = true;
+                final_contact = FinalContact::Sticking;
+                vt = 0.0;
+                r
+            } else {
+                // Slides on in the direction its acceleration takes it.
+                final_contact = FinalContact::Reversed;
+                let s = wtn.signum();
+                -friction * s
+            }
+        } else {
+            -friction * vt.signum()
+        };
+        let an = wnn + wnt * ratio; // dv_n/dp_n
+        let at = if stuck { 0.0 } else { wtn + wtt * ratio }; // dv_t/dp_n
+        if compressing && an <= 0.0 {
+            return None;
+        }
+        // Length of the segment: until v_t = 0 (sliding), or v_n = 0 (compression), or the
+        // restitution work is recovered.
+        let mut dp = f64::INFINITY;
+        let mut slip_ends = false;
+        if !stuck && at != 0.0 && vt != 0.0 && (-vt / at) > 0.0 {
+            dp = -vt / at;
+            slip_ends = true;
+        }
+        let phase_end = if compressing {
+            -vn / an
+        } else {
+            // Solve work + vn Δ + an Δ²/2 = target for the least Δ > 0.
+            let remaining = target - work;
+            if remaining <= 0.0 {
+                0.0
+            } else if an.abs() < f64::EPSILON * wnn.abs() {
+                remaining / vn.max(f64::MIN_POSITIVE)
+            } else {
+                let disc = vn * vn + 2.0 * an * remaining;
+                if disc < 0.0 {
+                    f64::INFINITY
+                } else {
+                    (-vn + disc.sqrt()) / an
+                }
+            }
+        };
+        let phase_ends = phase_end <= dp;
+        if phase_ends {
+            dp = phase_end;
+        }
+        if !dp.is_finite() {
+            return None;
+        }
+        work += vn * dp + 0.5 * an * dp * dp;
+        pn += dp;
+        pt += ratio * dp;
+        vn += an * dp;
+        vt = if slip_ends && !phase_ends {
+            0.0
+        } else {
+            vt + at * dp
+        };
+        if phase_ends {
+            if compressing {
+                compressing = false;
+                vn = 0.0;
+                compression_work = work;
+                target = -restitution * restitution * work;
+                work = 0.0;
+                if target <= 0.0 {
+                    break;
+                }
+            } else {
+                break;
+            }
+        }
+    }
+    let impulse = n * pn + t * pt;
+    Some(FrictionalImpulse {
+        impulse,
+        normal_impulse: pn,
+        tangential_impulse: pt,
+        velocity_after: velocity_before + w * impulse,
+        compression_work,
+        final_contact,
+    })
+}
+
+/// Velocities after a frictional impact of an arm-held bat (rigid arm, `W = W_object + J M⁻¹ Jᵀ`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionalOutcome {
+    /// The impulse trace.
+    pub impulse: FrictionalImpulse,
+    /// Object velocity after (m/s).
+    pub object_velocity: Vec2,
+    /// Object angular velocity after (rad/s).
+    pub object_angular_velocity: f64,
+    /// Joint velocities after (rad/s): `θ̇⁺ = θ̇⁻ − M⁻¹Jᵀ I`.
+    pub arm_theta_dot: [f64; 2],
+}
+
+/// The rigid-arm impact of [`crate::impact::arm_impact`] with Coulomb friction `μ` at the
+/// contact `p`, normal `n` (unit, bat into object). `None` as for [`frictional_impulse`].
+#[allow(clippy::too_many_arguments)]
+pub fn arm_impact_with_friction(
+    arm: &ArmParams,
+    theta: [f64; 2],
+    theta_dot: [f64; 2],
+    object: &ImpactObject,
+    p: Vec2,
+    n: Vec2,
+    restitution: f64,
+    friction: f64,
+) -> Option<FrictionalOutcome> {
+    let r_o = p - object.position;
+    let w = object_mobility(object.mass, object.inertia, r_o)
+        + arm_mobility(arm, theta, p, ImpactModel::Rigid);
+    let j = arm.contact_jacobian(theta, p);
+    let v_b = j * Vector2::new(theta_dot[0], theta_dot[1]);
+    let f = frictional_impulse(&w, n, object.point_velocity(p) - v_b, restitution, friction)?;
+    let d = -(inverse_mass_matrix(arm, theta) * j.transpose() * f.impulse);
+    Some(FrictionalOutcome {
+        impulse: f,
+        object_velocity: object.velocity + f.impulse / object.mass,
+        object_angular_velocity: object.angular_velocity + cross(r_o, f.impulse) / object.inertia,
+        arm_theta_dot: [theta_dot[0] + d.x, theta_dot[1] + d.y],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::impact::normal_impulse;
+    use proptest::prelude::*;
+
+    fn spd(a: f64, b: f64, c: f64) -> Matrix2<f64> {
+        // [a b; b c] made positive definite.
+        let m = Matrix2::new(a, b, 0.0, c);
+        m * m.transpose() + Matrix2::identity() * 0.1
+    }
+
+    proptest! {
+        #[test]
+        fn frictionless_case_is_the_energetic_impact(
+            a in 0.1f64..10.0, b in -5.0f64..5.0, c in 0.1f64..10.0,
+            angle in 0.0f64..6.28, vn in -5.0f64..-0.01, vt in -5.0f64..5.0, e in 0.0f64..1.0,
+        ) {
+            let w = spd(a, b, c);
+            let n = Vec2::new(angle.cos(), angle.sin());
+            let v = n * vn + perp(n) * vt;
+            let f = frictional_impulse(&w, n, v, e, 0.0).unwrap();
+            let exact = normal_impulse(n.dot(&(w * n)), vn, e);
+            prop_assert!((f.normal_impulse - exact.impulse).abs() <= 1e-9 * exact.impulse.abs());
+            prop_assert!(f.tangential_impulse.abs() < 1e-15);
+        }
+
+        #[test]
+        fn friction_never_creates_energy_and_respects_the_cone(
+            a in 0.1f64..10.0, b in -5.0f64..5.0, c in 0.1f64..10.0,
+            angle in 0.0f64..6.28, vn in -5.0f64..-0.01, vt in -5.0f64..5.0,
+            e in 0.0f64..1.0, mu in 0.0f64..1.5,
+        ) {
+            let w = spd(a, b, c);
+            let n = Vec2::new(angle.cos(), angle.sin());
+            let v = n * vn + perp(n) * vt;
+            if let Some(f) = frictional_impulse(&w, n, v, e, mu) {
+                // Kinetic energy change of the whole system: Iᵀ(v⁻ + v⁺)/2 (linear impulse response).
+                let de = 0.5 * f.impulse.dot(&(v + f.velocity_after));
+                prop_assert!(de <= 1e-9 * (1.0 + v.norm_squared() * f.normal_impulse), "energy gained: {}", de);
+                prop_assert!(f.tangential_impulse.abs() <= mu * f.normal_impulse * (1.0 + 1e-9) + 1e-15);
+                prop_assert!(f.normal_impulse > 0.0);
+                // The bodies separate.
+                prop_assert!(n.dot(&f.velocity_after) >= -1e-9 * v.norm());
+            }
+        }
+    }
+
+    #[test]
+    fn large_friction_sticks() {
+        let w = Matrix2::new(3.0, 0.5, 0.5, 2.0);
+        let n = Vec2::new(1.0, 0.0);
+        let v = Vec2::new(-2.0, 0.3);
+        let f = frictional_impulse(&w, n, v, 0.5, 5.0).unwrap();
+        assert_eq!(f.final_contact, FinalContact::Sticking);
+        // Stuck from then on: no tangential contact velocity after the impact.
+        assert!(perp(n).dot(&f.velocity_after).abs() < 1e-12);
+    }
+
+    #[test]
+    fn arm_with_zero_friction_matches_the_frictionless_arm() {
+        let arm = ArmParams::default();
+        let object = ImpactObject {
+            mass: 0.0175,
+            inertia: 3.55e-5,
+            position: Vec2::new(0.45, 0.45),
+            velocity: Vec2::new(-2.8, -2.5),
+            angular_velocity: 10.0,
+        };
+        let theta = [-0.28, 2.12];
+        let n = arm.face_normal(theta);
+        let p = arm.link2_point(theta, 0.5);
+        let exact = crate::impact::arm_impact(
+            &arm,
+            theta,
+            [-0.85, -2.8],
+            &object,
+            p,
+            n,
+            0.8,
+            ImpactModel::Rigid,
+        );
+        let f =
+            arm_impact_with_friction(&arm, theta, [-0.85, -2.8], &object, p, n, 0.8, 0.0).unwrap();
+        assert!((f.object_velocity - exact.object_velocity).norm() < 1e-12);
+        let td = exact.arm_theta_dot.unwrap();
+        assert!(
+            (f.arm_theta_dot[0] - td[0]).abs() < 1e-12
+                && (f.arm_theta_dot[1] - td[1]).abs() < 1e-12
+        );
+        // With friction the tangential impulse changes the spin.
+        let g =
+            arm_impact_with_friction(&arm, theta, [-0.85, -2.8], &object, p, n, 0.8, 0.3).unwrap();
+        assert!((g.object_angular_velocity - exact.object_angular_velocity).abs() > 1.0);
+    }
+
+    #[test]
+    fn separating_contact_has_no_impact() {
+        let w = Matrix2::identity();
+        assert!(
+            frictional_impulse(&w, Vec2::new(1.0, 0.0), Vec2::new(0.5, 1.0), 0.8, 0.3).is_none()
+        );
+    }
+}
