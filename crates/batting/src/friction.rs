@@ -239,7 +239,7 @@ mod tests {
         #[test]
         fn frictionless_case_is_the_energetic_impact(
             a in 0.1f64..10.0, b in -5.0f64..5.0, c in 0.1f64..10.0,
-            angle in 0.0f64..6.28, vn in -5.0f64..-0.01, vt in -5.0f64..5.0, e in 0.0f64..1.0,
+            angle in 0.0f64..std::f64::consts::TAU, vn in -5.0f64..-0.01, vt in -5.0f64..5.0, e in 0.0f64..1.0,
         ) {
             let w = spd(a, b, c);
             let n = Vec2::new(angle.cos(), angle.sin());
@@ -253,7 +253,7 @@ mod tests {
         #[test]
         fn friction_never_creates_energy_and_respects_the_cone(
             a in 0.1f64..10.0, b in -5.0f64..5.0, c in 0.1f64..10.0,
-            angle in 0.0f64..6.28, vn in -5.0f64..-0.01, vt in -5.0f64..5.0,
+            angle in 0.0f64..std::f64::consts::TAU, vn in -5.0f64..-0.01, vt in -5.0f64..5.0,
             e in 0.0f64..1.0, mu in 0.0f64..1.5,
         ) {
             let w = spd(a, b, c);

@@ -261,6 +261,7 @@ fn object_after(object: &ImpactObject, p: Vec2, n: Vec2, impulse: f64) -> (Vec2,
 }
 
 /// Impact of an arm-held bat (model `Rigid` or `Paper`) at world point `p` with unit normal `n`.
+#[allow(clippy::too_many_arguments)]
 pub fn arm_impact(
     arm: &ArmParams,
     theta: [f64; 2],

@@ -214,6 +214,9 @@ impl StageCounts {
     }
 }
 
+/// The samples of one patch: each contact parameter with the candidates it gave.
+pub type SampledPatch = Vec<(f64, Vec<Candidate>)>;
+
 /// What is fixed at one hit time.
 #[derive(Debug, Clone)]
 pub struct HitTime<'a> {
@@ -271,6 +274,7 @@ impl<'a> HitTime<'a> {
         let (p, n) = self.contact(patch, s);
         let mut stages = [Stage::Reachability; 2];
         let mut out = Vec::new();
+        #[allow(clippy::needless_range_loop)] // `branch` is also the IK branch index
         for branch in 0..2 {
             let pose = match arm.inverse_kinematics(p, n, branch) {
                 Ok(pose) => pose,
@@ -366,7 +370,7 @@ impl<'a> HitTime<'a> {
     }
 
     /// Sample every patch; returns the candidates per patch and sample, and the stage counts.
-    pub fn sample(&self) -> (Vec<Vec<(f64, Vec<Candidate>)>>, StageCounts) {
+    pub fn sample(&self) -> (Vec<SampledPatch>, StageCounts) {
         let density = self.density();
         let mut counts = StageCounts::default();
         let patches = self.problem.object.shape.as_shape().patches();
