@@ -732,6 +732,26 @@ impl Problem {
             self.target,
             horizon,
         );
+        // Absurd inputs (speeds of 1e200 m/s, say) can overflow; such a plan is not a plan.
+        let numbers = [
+            theta_dot[0],
+            theta_dot[1],
+            timing.tau,
+            timing.tau1,
+            timing.tau2,
+            timing.accelerations[0],
+            timing.accelerations[1],
+            impact.normal.impulse,
+            impact.object_velocity.x,
+            impact.object_velocity.y,
+            impact.object_angular_velocity,
+            approach.elapsed,
+            approach.distance,
+            energy,
+        ];
+        if numbers.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
         Some(Plan {
             impact_model: self.settings.impact_model,
             energy_model: self.settings.energy_model,
