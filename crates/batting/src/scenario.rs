@@ -192,8 +192,22 @@ impl Scenario {
 
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, BattingError> {
-        let spec: ScenarioSpec = toml::from_str(text)
-            .map_err(|e| BattingError::Parse(one_line(&format!("TOML: {}", e.message()))))?;
+        let spec: ScenarioSpec = toml::from_str(text).map_err(|e| {
+            let place = e
+                .span()
+                .map(|span| {
+                    format!(
+                        " line {}",
+                        text.as_bytes()[..span.start.min(text.len())]
+                            .iter()
+                            .filter(|&&b| b == b'\n')
+                            .count()
+                            + 1
+                    )
+                })
+                .unwrap_or_default();
+            BattingError::Parse(one_line(&format!("TOML{place}: {}", e.message())))
+        })?;
         Scenario::from_spec(spec)
     }
 
@@ -354,4 +368,64 @@ fn settings_from_spec(s: &PlannerSpec, throw_time: f64) -> Result<PlannerSetting
     }
     let _ = range; // ranges are checked in ArmParams::validate
     Ok(settings)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_parses_and_validates() {
+        for b in BUILTINS.iter() {
+            let s = Scenario::builtin(b.name).unwrap();
+            assert_eq!(s.name, b.name);
+        }
+    }
+
+    #[test]
+    fn unknown_nested_key_is_named_with_its_line() {
+        let text = "name = \"x\"\ntarget = [1, 1]\n[arm]\nfoo = 1\n";
+        let err = Scenario::from_toml(text).unwrap_err().to_string();
+        assert!(
+            err.contains("unknown field `foo`") && err.contains("line 4"),
+            "{err}"
+        );
+        assert!(!err.contains('\n'));
+    }
+
+    #[test]
+    fn out_of_range_values_name_their_field() {
+        let base = Scenario::builtin("paper-ellipse").unwrap().spec;
+        let mut s = base.clone();
+        s.restitution = 1.5;
+        assert!(Scenario::from_spec(s)
+            .unwrap_err()
+            .to_string()
+            .contains("restitution"));
+        let mut s = base.clone();
+        s.object.inertia = Some(-1.0);
+        assert!(Scenario::from_spec(s)
+            .unwrap_err()
+            .to_string()
+            .contains("object.inertia"));
+        let mut s = base.clone();
+        s.arm.initial_angles = Some([0.0, 3.5]);
+        assert!(Scenario::from_spec(s)
+            .unwrap_err()
+            .to_string()
+            .contains("arm.initial_angles"));
+        let mut s = base;
+        s.planner.impact_model = Some(ImpactModel::FreeBat);
+        assert!(Scenario::from_spec(s)
+            .unwrap_err()
+            .to_string()
+            .contains("planner.impact_model"));
+    }
+
+    #[test]
+    fn json_and_toml_give_the_same_scenario() {
+        let s = Scenario::builtin("paper-polygon").unwrap();
+        let json = serde_json::to_string(&s.spec).unwrap();
+        assert_eq!(Scenario::from_json(&json).unwrap(), s);
+    }
 }
