@@ -6,6 +6,8 @@
 //! compare the library against these.
 #![allow(dead_code)]
 
+pub mod plan_check;
+
 use batting::arm::{ArmParams, EnergyModel};
 use batting::impact::ImpactModel;
 use batting::math::Vec2;
@@ -268,49 +270,86 @@ impl Swing {
         self.violations(w1).is_empty()
     }
 
-    /// The feasible θ̇₁ set by a fine grid over `[−ω₁, ω₁]` and bisection on each change of
-    /// feasibility (to 1e-13 rad/s): independent of the library's polynomial roots. Pieces
-    /// narrower than the grid step may be missed, which can only make a brute-force minimum
+    /// The six (31) constraints `U_j − L_i ≥ 0` as functions of θ̇₁ (s).
+    pub fn timing_slacks(&self, w1: f64) -> [f64; 6] {
+        let w2 = self.w2(w1);
+        let t1 = self.delta[0] / w1;
+        let t2 = self.delta[1] / w2;
+        let l = [
+            w1.abs() / self.delta_max[0],
+            w2.abs() / self.delta_max[1] - 2.0 * (t1 - t2),
+        ];
+        let u = [2.0 * t1, 4.0 * t2 - 2.0 * t1, 2.0 * (self.available - t1)];
+        [
+            u[0] - l[0],
+            u[1] - l[0],
+            u[2] - l[0],
+            u[0] - l[1],
+            u[1] - l[1],
+            u[2] - l[1],
+        ]
+    }
+
+    /// The feasible θ̇₁ set, independent of the library's polynomial roots: knots at the ends
+    /// of the linear constraints (speed limits, directions) and at every sign change of each
+    /// (31) constraint function on a grid of `grid` cells, refined by bisection to 1e-14 rad/s;
+    /// each piece between knots is kept when its midpoint is feasible. A constraint with two
+    /// roots inside one grid cell could be missed, which can only make a brute-force minimum
     /// higher, never lower.
     pub fn feasible_set(&self, grid: usize) -> Vec<(f64, f64)> {
         let (lo, hi) = (-self.omega[0], self.omega[0]);
+        let mut knots = vec![lo, hi, 0.0];
+        if self.lambda[1] != 0.0 {
+            for y in [0.0, self.omega[1], -self.omega[1]] {
+                knots.push((y - self.lambda[0]) / self.lambda[1]);
+            }
+        }
         let xs: Vec<f64> = (0..=grid)
             .map(|k| lo + (hi - lo) * k as f64 / grid as f64)
             .collect();
-        let fs: Vec<bool> = xs.iter().map(|&x| self.feasible(x)).collect();
-        let edge = |mut a: f64, mut b: f64| {
-            // `a` has the feasibility of the left sample, `b` the other.
-            let fa = self.feasible(a);
-            while (b - a).abs() > 1e-13 {
-                let m = 0.5 * (a + b);
-                if self.feasible(m) == fa {
-                    a = m;
-                } else {
-                    b = m;
+        let vals: Vec<[f64; 6]> = xs.iter().map(|&x| self.timing_slacks(x)).collect();
+        for i in 0..6 {
+            for k in 1..xs.len() {
+                let (fa, fb) = (vals[k - 1][i], vals[k][i]);
+                if !(fa.is_finite() && fb.is_finite()) || (fa > 0.0) == (fb > 0.0) {
+                    continue;
                 }
+                let (mut a, mut b) = (xs[k - 1], xs[k]);
+                let sa = fa > 0.0;
+                while b - a > 1e-14 {
+                    let m = 0.5 * (a + b);
+                    if (self.timing_slacks(m)[i] > 0.0) == sa {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                knots.push(a);
+                knots.push(b);
             }
-            if fa {
-                a
-            } else {
-                b
-            }
-        };
-        let mut out = Vec::new();
-        let mut start: Option<f64> = if fs[0] { Some(xs[0]) } else { None };
-        for k in 1..xs.len() {
-            if fs[k] != fs[k - 1] {
-                let e = edge(xs[k - 1], xs[k]);
-                if fs[k] {
-                    start = Some(e);
-                } else if let Some(s) = start.take() {
-                    out.push((s, e));
+        }
+        knots.retain(|x| x.is_finite() && *x >= lo && *x <= hi);
+        knots.sort_by(|a, b| a.total_cmp(b));
+        knots.dedup();
+        let mut out: Vec<(f64, f64)> = Vec::new();
+        for w in knots.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if b > a && self.feasible(0.5 * (a + b)) {
+                match out.last_mut() {
+                    Some(last) if last.1 == a => last.1 = b,
+                    _ => out.push((a, b)),
                 }
             }
         }
-        if let Some(s) = start {
-            out.push((s, xs[xs.len() - 1]));
-        }
-        out
+        // Shrink each end onto the last feasible point (knots are bracket ends).
+        out.iter_mut()
+            .map(|&mut (a, b)| {
+                let a = if self.feasible(a) { a } else { a + 1e-13 };
+                let b = if self.feasible(b) { b } else { b - 1e-13 };
+                (a, b)
+            })
+            .filter(|(a, b)| a <= b)
+            .collect()
     }
 }
 
