@@ -2,8 +2,7 @@
 #![allow(dead_code)]
 
 use super::*;
-use batting::arm::EnergyModel;
-use batting::impact::{arm_impact, ImpactModel, ImpactObject};
+use batting::impact::{arm_impact, ImpactObject};
 use batting::planner::{Plan, Problem};
 use batting::scenario::Scenario;
 use batting::shapes::ObjectShape;
