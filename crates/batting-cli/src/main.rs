@@ -4,6 +4,7 @@
 
 mod bench;
 mod input;
+mod plot;
 mod report;
 
 use clap::{Parser, Subcommand};
@@ -35,6 +36,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Draw the paper's Fig. 5, 6 or 7 for a scenario as SVG or PNG.
+    Plot(plot::PlotArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Measure warm planning latency per built-in scenario.
@@ -88,6 +91,7 @@ fn run(cli: Cli) -> Result<u8, batting::BattingError> {
             println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
             Ok(0)
         }
+        Command::Plot(args) => plot::run(args),
         Command::Scenarios => {
             for b in batting::scenario::BUILTINS.iter() {
                 println!("{:<14} {}", b.name, b.description);

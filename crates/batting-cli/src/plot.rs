@@ -1,0 +1,156 @@
+//! `batting plot KIND`: the paper's Figs. 5-7 for a scenario, as SVG or PNG (batting-viz).
+
+use batting::BattingError;
+use batting_viz::{FigureKind, ImageFormat, PlotSettings, VizError};
+use clap::Args;
+use std::path::PathBuf;
+
+/// Arguments of `batting plot`.
+#[derive(Args)]
+pub struct PlotArgs {
+    /// The figure: fig5 (feasible poses over the flight), fig6 (feasible states at the hit
+    /// time), fig7 (the whole batting in the plane).
+    kind: String,
+    /// A built-in scenario name (see `batting scenarios`) or a .toml/.json file.
+    #[arg(long, default_value = "paper-ellipse")]
+    scenario: String,
+    /// Output file. Default: KIND.svg (KIND.png with --format png).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// svg or png. Default: from the extension of --out, else svg.
+    #[arg(long)]
+    format: Option<String>,
+    /// fig5 only: the two hit times (s) drawn in panels (b) and (c), e.g. `0.36,0.46`.
+    #[arg(long)]
+    times: Option<String>,
+}
+
+/// Report a figure error on one line and return its exit code (3: no plan, 2: anything else).
+fn fail(e: VizError) -> Result<u8, BattingError> {
+    eprintln!("error: {e}");
+    Ok(e.exit_code())
+}
+
+/// Parse `T1,T2` (s).
+fn parse_times(text: &str) -> Result<[f64; 2], VizError> {
+    let bad = || {
+        VizError::Settings(format!(
+            "--times wants two hit times `T1,T2` in seconds, got `{text}`"
+        ))
+    };
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>().map_err(|_| bad()))
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [a, b] if a.is_finite() && b.is_finite() => Ok([*a, *b]),
+        _ => Err(bad()),
+    }
+}
+
+/// The format and the output path: `--format` if given, else the extension of `--out`; the
+/// default path is `KIND.svg` (or `KIND.png`). A format that contradicts the extension, or an
+/// output whose format cannot be told, is an error.
+fn resolve_output(
+    kind: FigureKind,
+    format: Option<&str>,
+    out: Option<PathBuf>,
+) -> Result<(ImageFormat, PathBuf), VizError> {
+    let explicit = format.map(str::parse::<ImageFormat>).transpose()?;
+    match (explicit, out) {
+        (f, None) => {
+            let f = f.unwrap_or(ImageFormat::Svg);
+            Ok((f, PathBuf::from(format!("{kind}.{}", f.extension()))))
+        }
+        (f, Some(path)) => match (f, ImageFormat::from_path(&path)) {
+            (Some(f), Some(g)) if f != g => Err(VizError::Settings(format!(
+                "--format {} contradicts the extension of {}",
+                f.extension(),
+                path.display()
+            ))),
+            (Some(f), _) | (None, Some(f)) => Ok((f, path)),
+            (None, None) => Err(VizError::Settings(format!(
+                "cannot tell the format of {}: give --format svg|png or end the name in .svg or .png",
+                path.display()
+            ))),
+        },
+    }
+}
+
+/// Run `batting plot`.
+pub fn run(args: PlotArgs) -> Result<u8, BattingError> {
+    let kind: FigureKind = match args.kind.parse() {
+        Ok(k) => k,
+        Err(e) => return fail(e),
+    };
+    let (format, out) = match resolve_output(kind, args.format.as_deref(), args.out) {
+        Ok(x) => x,
+        Err(e) => return fail(e),
+    };
+    let mut settings = PlotSettings::default();
+    if let Some(t) = args.times.as_deref() {
+        if kind != FigureKind::Fig5 {
+            return fail(VizError::Settings("--times applies to fig5 only".into()));
+        }
+        match parse_times(t) {
+            Ok(times) => settings.fig5.highlight_times = Some(times),
+            Err(e) => return fail(e),
+        }
+    }
+    let scenario = crate::input::load_scenario(&args.scenario)?;
+    match batting_viz::write_plot(kind, &scenario, format, &settings, &out) {
+        Ok(()) => {
+            println!(
+                "wrote {} ({kind}, {}, scenario {})",
+                out.display(),
+                format.extension(),
+                scenario.name
+            );
+            Ok(0)
+        }
+        Err(e) => fail(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn output_format_follows_flag_then_extension() {
+        let r = |f: Option<&str>, o: Option<&str>| {
+            resolve_output(FigureKind::Fig6, f, o.map(PathBuf::from))
+        };
+        assert_eq!(
+            r(None, None).unwrap(),
+            (ImageFormat::Svg, PathBuf::from("fig6.svg"))
+        );
+        assert_eq!(
+            r(Some("png"), None).unwrap(),
+            (ImageFormat::Png, PathBuf::from("fig6.png"))
+        );
+        assert_eq!(
+            r(None, Some("a/b.PNG")).unwrap(),
+            (ImageFormat::Png, PathBuf::from("a/b.PNG"))
+        );
+        assert_eq!(
+            r(Some("svg"), Some("plain")).unwrap(),
+            (ImageFormat::Svg, PathBuf::from("plain"))
+        );
+        assert!(r(Some("png"), Some("x.svg")).is_err());
+        assert!(r(None, Some("x.pdf")).is_err());
+        assert!(matches!(
+            r(Some("gif"), None),
+            Err(VizError::UnknownFormat(_))
+        ));
+    }
+
+    #[test]
+    fn times_parse_as_two_seconds() {
+        assert_eq!(parse_times("0.29, 0.45").ok(), Some([0.29, 0.45]));
+        assert!(parse_times("0.29").is_err());
+        assert!(parse_times("a,b").is_err());
+        assert!(parse_times("0.1,0.2,0.3").is_err());
+        assert!(parse_times("nan,0.2").is_err());
+    }
+}
