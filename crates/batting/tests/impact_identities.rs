@@ -40,6 +40,7 @@ struct ArmCase {
 
 /// A random object on the `+n` side of the contact `p`, approaching the bat point moving at
 /// `bat_point_velocity` (its velocity is shifted along `n` if it was not approaching).
+#[allow(clippy::too_many_arguments)]
 fn object_at(
     p: Vec2,
     n: Vec2,
@@ -84,8 +85,10 @@ fn arm_case() -> impl Strategy<Value = ArmCase> {
                 (vx, vy, om, appr),
                 e,
             )| {
-                let mut arm = ArmParams::default();
-                arm.sigma1_about_com = com1;
+                let mut arm = ArmParams {
+                    sigma1_about_com: com1,
+                    ..ArmParams::default()
+                };
                 if mirrored {
                     arm.theta2_range = [-3.1, 0.9];
                     arm.initial_angles = [0.0, -3.0];

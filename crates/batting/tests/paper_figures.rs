@@ -579,7 +579,7 @@ fn printed_eq13_has_the_wrong_sign() {
     let (mut disagree, total) = (0, 20_000);
     for _ in 0..total {
         let v = Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
-        let n = unit(rng.random_range(-3.14159..3.14159));
+        let n = unit(rng.random_range(-std::f64::consts::PI..std::f64::consts::PI));
         let q = Vec2::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
         let d = discriminant(v, n, q, 9.8);
         assert_eq!(

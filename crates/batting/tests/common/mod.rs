@@ -5,6 +5,10 @@
 //! swing constraints from NOTES §3 written out again, the energy from Sec. III-E. The tests
 //! compare the library against these.
 #![allow(dead_code)]
+// `!(x > 0.0)` is deliberate throughout: a NaN must count as a violated constraint.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Loops over the two joints read better indexed.
+#![allow(clippy::needless_range_loop)]
 
 pub mod plan_check;
 

@@ -1,5 +1,8 @@
 //! Independent checks of a whole plan, and an independent brute-force minimum-energy search.
 #![allow(dead_code)]
+// `!(x > 0.0)` is deliberate: a NaN must fail the check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![allow(clippy::needless_range_loop)]
 
 use super::*;
 use batting::impact::{arm_impact, ImpactObject};
@@ -389,11 +392,14 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
     Ok(())
 }
 
+/// A state found by the search: energy (J), θ (rad), θ̇ (rad/s).
+pub type State = (f64, [f64; 2], [f64; 2]);
+
 /// The outcome of the brute-force search.
 #[derive(Debug, Clone)]
 pub struct BruteForce {
     /// Lowest energy found (J), with its θ and θ̇.
-    pub best: Option<(f64, [f64; 2], [f64; 2])>,
+    pub best: Option<State>,
     /// Lowest energy among random feasible states (J).
     pub random_min: f64,
     /// Feasible (contact, pose, root) states found.
@@ -426,7 +432,7 @@ impl Search<'_> {
         rng: &mut Pcg64Mcg,
         random: &mut (f64, usize),
         feasible_states: &mut usize,
-    ) -> Option<(f64, [f64; 2], [f64; 2])> {
+    ) -> Option<State> {
         let pr = self.problem;
         let arm = &pr.arm;
         let g = pr.gravity;
@@ -436,7 +442,7 @@ impl Search<'_> {
         let p = o + rot(self.angle, bp.point);
         let n = rot(self.angle, bp.normal);
         let q = pr.target - o;
-        let mut best: Option<(f64, [f64; 2], [f64; 2])> = None;
+        let mut best: Option<State> = None;
         for (theta, _a) in inverse_kinematics(arm, p, n, arm.face().sign()) {
             let wm = body_mobility(pr.object.mass, pr.object.inertia, p - o)
                 + arm_share(arm, theta, p, pr.settings.impact_model);
@@ -521,11 +527,9 @@ pub fn brute_force(
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let mut random = (f64::INFINITY, 0usize);
     let mut feasible_states = 0;
-    let mut best: Option<(f64, [f64; 2], [f64; 2])> = None;
+    let mut best: Option<State> = None;
     let mut best_contact = None;
-    let mut offer = |r: Option<(f64, [f64; 2], [f64; 2])>,
-                     at: (usize, f64),
-                     best: &mut Option<(f64, [f64; 2], [f64; 2])>| {
+    let mut offer = |r: Option<State>, at: (usize, f64), best: &mut Option<State>| {
         if let Some(r) = r {
             if best.map(|b| r.0 < b.0).unwrap_or(true) {
                 *best = Some(r);
@@ -537,7 +541,7 @@ pub fn brute_force(
     for (pi, patch) in patches.iter().enumerate() {
         let (lo, hi, periodic) = patch.parameter_range();
         let h = (hi - lo) / per_patch as f64;
-        let row: Vec<Option<(f64, [f64; 2], [f64; 2])>> = (0..per_patch)
+        let row: Vec<Option<State>> = (0..per_patch)
             .map(|k| {
                 search.contact(
                     pi,
