@@ -577,6 +577,9 @@ pub fn zero_crossings(
     y1: f64,
     grid: usize,
 ) -> Vec<f64> {
+    if grid < 2 || y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater) {
+        return Vec::new();
+    }
     let f = |x: f64| swing.slack(constraint, x);
     let xs: Vec<f64> = (0..grid)
         .map(|k| y0 + (y1 - y0) * k as f64 / (grid - 1) as f64)

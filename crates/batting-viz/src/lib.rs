@@ -39,7 +39,7 @@ pub enum VizError {
         summary: String,
     },
     /// A plot kind that does not exist.
-    #[error("unknown plot kind `{0}` (known: fig5, fig6, fig7)")]
+    #[error("unknown plot kind `{0}` (known: {known})", known = FigureKind::names())]
     UnknownKind(String),
     /// An image format that does not exist.
     #[error("unknown image format `{0}` (known: svg, png)")]
@@ -99,6 +99,11 @@ pub enum FigureKind {
 impl FigureKind {
     /// All kinds, in order.
     pub const ALL: [FigureKind; 3] = [FigureKind::Fig5, FigureKind::Fig6, FigureKind::Fig7];
+
+    /// All names, comma separated.
+    pub fn names() -> String {
+        FigureKind::ALL.map(FigureKind::name).join(", ")
+    }
 
     /// The name on the command line.
     pub fn name(self) -> &'static str {
