@@ -503,7 +503,8 @@ const ZOOM_SAMPLES: usize = 100;
 /// evenly over the object's hull patches, each evaluated by [`Search::contact`]; then dense
 /// re-sampling (zooming, not bisection) around every sample that ends a feasible run and around
 /// the best samples, since the optimum usually sits where a feasible range of contacts ends;
-/// plus `per_interval` random θ̇₁ drawn in every feasible piece at the uniform samples.
+/// plus `samples/4` random contact parameters, and `per_interval` random θ̇₁ drawn in every
+/// feasible piece at the uniform and the random contacts.
 pub fn brute_force(
     s: &Scenario,
     problem: &Problem,
@@ -572,6 +573,19 @@ pub fn brute_force(
             if ends_run {
                 centres.push((pi, sp, h, *e));
             }
+        }
+        // Random contact parameters, with random θ̇₁ in their feasible pieces.
+        for _ in 0..per_patch / 4 {
+            let sp = rng.random_range(lo..hi);
+            let r = search.contact(
+                pi,
+                sp,
+                per_interval,
+                &mut rng,
+                &mut random,
+                &mut feasible_states,
+            );
+            offer(r, (pi, sp), &mut best);
         }
         let mut ranked: Vec<(usize, f64)> = row
             .iter()
