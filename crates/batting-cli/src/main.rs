@@ -6,6 +6,7 @@ mod bench;
 mod input;
 mod plot;
 mod report;
+mod trials;
 
 use clap::{Parser, Subcommand};
 use std::io::Read;
@@ -38,6 +39,10 @@ enum Command {
     },
     /// Draw the paper's Fig. 5, 6 or 7 for a scenario as SVG or PNG.
     Plot(plot::PlotArgs),
+    /// Simulate the experiment (Sec. V) over many throws: Table II by Monte Carlo.
+    Trials(trials::TrialsArgs),
+    /// Simulate one throw in full detail, time series included.
+    Trial(trials::TrialArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Measure warm planning latency per built-in scenario.
@@ -92,6 +97,8 @@ fn run(cli: Cli) -> Result<u8, batting::BattingError> {
             Ok(0)
         }
         Command::Plot(args) => plot::run(args),
+        Command::Trials(args) => trials::run_trials(args),
+        Command::Trial(args) => trials::run_trial_detail(args),
         Command::Scenarios => {
             for b in batting::scenario::BUILTINS.iter() {
                 println!("{:<14} {}", b.name, b.description);

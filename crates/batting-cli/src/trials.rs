@@ -1,0 +1,476 @@
+//! `batting trials` (the simulated experiment, Table II by Monte Carlo) and `batting trial`
+//! (one trial in full detail).
+//!
+//! Both build a [`batting::sim::trial::Experiment`] from a scenario (object, arm, target,
+//! restitution) and the simulation's settings; throws are generated (the scenario's own throw
+//! is not used). Bad settings are one line on stderr and exit code 2.
+
+use batting::scenario::Scenario;
+use batting::sim::montecarlo::{run_trials_on, Summary};
+use batting::sim::outcome::{wilson_interval, Outcome};
+use batting::sim::tracking::TrackingMode;
+use batting::sim::trial::{detail_json, run_trial, Experiment};
+use batting::sim::world::DragSetting;
+use batting::sim::{Policy, Prediction, SimSettings};
+use batting::BattingError;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The options shared by `trials` and `trial`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CommonArgs {
+    /// The object, by built-in scenario name: pingpong, hexagon, paper-ellipse, paper-polygon
+    /// (default pingpong).
+    #[arg(long, conflicts_with = "scenario")]
+    pub object: Option<String>,
+    /// A scenario (built-in name or .toml/.json file) giving object, arm, target, restitution.
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// paper (plan once when the estimate converges), replan (replan at every frame until the
+    /// swing starts) or perfect (plan from the true state).
+    #[arg(long, default_value = "paper")]
+    pub policy: String,
+    /// Sensing and actuation errors: paper (the paper's sizes), none (exact), or a factor.
+    #[arg(long, default_value = "paper")]
+    pub noise: String,
+    /// Air drag in the world: on (from the object's body) or off.
+    #[arg(long, default_value = "on")]
+    pub drag: String,
+    /// Arm execution: dynamics (computed torque on the arm's dynamics) or error-model
+    /// (reference plus Gaussian errors of the paper's sizes).
+    #[arg(long, default_value = "dynamics")]
+    pub tracking: String,
+    /// Planning latency τ_p charged to each plan (s).
+    #[arg(long, default_value_t = 0.0052)]
+    pub latency: f64,
+    /// What the planner is told the object's state at a hit time is: estimator (the
+    /// drag-aware prediction) or ballistic (the planner's own drag-free extrapolation).
+    #[arg(long, default_value = "estimator")]
+    pub prediction: String,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `batting trials`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TrialsArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Number of throws.
+    #[arg(long, default_value_t = 100)]
+    pub n: u64,
+    /// Master seed; trial i's seed derives from (seed, i).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write one JSON line per trial to this file (index order).
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// `batting trial`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TrialArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Master seed (as for `batting trials`).
+    #[arg(long)]
+    pub seed: u64,
+    /// Trial index under that seed (trial i of `batting trials --seed S`).
+    #[arg(long, default_value_t = 0)]
+    pub index: u64,
+}
+
+/// Table II of the paper: (missed object, missed target, close, success) for the objects it
+/// reports.
+fn paper_row(scenario: &str) -> Option<[usize; 4]> {
+    match scenario {
+        "pingpong" => Some([20, 10, 19, 11]),
+        "hexagon" => Some([15, 4, 8, 4]),
+        _ => None,
+    }
+}
+
+fn parse_noise(s: &str) -> Result<f64, BattingError> {
+    match s {
+        "paper" => Ok(1.0),
+        "none" => Ok(0.0),
+        other => {
+            let v: f64 = other.parse().map_err(|_| {
+                BattingError::field(
+                    "noise",
+                    format!("must be paper, none or a non-negative factor, got `{other}`"),
+                )
+            })?;
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(BattingError::field(
+                    "noise",
+                    format!("must be a finite non-negative factor, got `{other}`"),
+                ));
+            }
+            Ok(v)
+        }
+    }
+}
+
+/// The scenario and settings from the common options.
+fn experiment(c: &CommonArgs) -> Result<Experiment, BattingError> {
+    let scenario = match (&c.object, &c.scenario) {
+        (Some(name), _) => Scenario::builtin(name)?,
+        (None, Some(path)) => crate::input::load_scenario(path)?,
+        (None, None) => Scenario::builtin("pingpong")?,
+    };
+    let mut s = SimSettings {
+        policy: Policy::parse(&c.policy)?,
+        noise: parse_noise(&c.noise)?,
+        planning_latency: c.latency,
+        ..SimSettings::default()
+    };
+    s.world.drag = match c.drag.as_str() {
+        "on" => DragSetting::FromBody,
+        "off" => DragSetting::Off,
+        other => {
+            return Err(BattingError::field(
+                "drag",
+                format!("must be on or off, got `{other}`"),
+            ))
+        }
+    };
+    s.tracking.mode = match c.tracking.as_str() {
+        "dynamics" => TrackingMode::Dynamics,
+        "error-model" | "error_model" => TrackingMode::ErrorModel,
+        other => {
+            return Err(BattingError::field(
+                "tracking",
+                format!("must be dynamics or error-model, got `{other}`"),
+            ))
+        }
+    };
+    s.prediction = match c.prediction.as_str() {
+        "estimator" => Prediction::Estimator,
+        "ballistic" => Prediction::Ballistic,
+        other => {
+            return Err(BattingError::field(
+                "prediction",
+                format!("must be estimator or ballistic, got `{other}`"),
+            ))
+        }
+    };
+    Experiment::new(&scenario, s)
+}
+
+fn noise_label(noise: f64) -> String {
+    if noise == 0.0 {
+        "none".into()
+    } else if noise == 1.0 {
+        "paper".into()
+    } else {
+        format!("×{noise}")
+    }
+}
+
+/// Run `batting trials`.
+pub fn run_trials(args: TrialsArgs) -> Result<u8, BattingError> {
+    let exp = experiment(&args.common)?;
+    if args.n == 0 || args.n > 10_000_000 {
+        return Err(BattingError::field(
+            "n",
+            format!("must be in 1..=10000000, got {}", args.n),
+        ));
+    }
+    if args.threads == Some(0) {
+        return Err(BattingError::field("threads", "must be at least 1"));
+    }
+    // Open the trace first, so that a bad path fails before the work.
+    let mut trace = match &args.trace {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(|e| {
+                BattingError::Parse(format!("cannot write trace {}: {e}", path.display()))
+            })?,
+        )),
+        None => None,
+    };
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(args.n);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} trials, {per_sec}, eta {eta}",
+        ) {
+            b.set_style(style);
+        }
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let clock = Instant::now();
+    let records = run_trials_on(args.threads, &exp, args.seed, args.n, &|| bar.inc(1))?;
+    let elapsed = clock.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    if let (Some(w), Some(path)) = (trace.as_mut(), &args.trace) {
+        let fail = |e: std::io::Error| {
+            BattingError::Parse(format!("cannot write trace {}: {e}", path.display()))
+        };
+        for r in &records {
+            let line = serde_json::to_string(r).unwrap_or_default();
+            writeln!(w, "{line}").map_err(fail)?;
+        }
+        w.flush().map_err(fail)?;
+    }
+    let summary = Summary::new(&records, exp.settings.policy.name(), args.seed);
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    if args.common.json {
+        let mut j = summary.to_json();
+        j["scenario"] = serde_json::json!(exp.scenario);
+        j["noise"] = serde_json::json!(exp.settings.noise);
+        j["drag_k"] = serde_json::json!(exp.drag.coefficient);
+        j["tracking"] = serde_json::json!(exp.settings.tracking.mode.name());
+        j["planning_latency_s"] = serde_json::json!(exp.settings.planning_latency);
+        j["elapsed_s"] = serde_json::json!(elapsed);
+        j["trials_per_s"] = serde_json::json!(args.n as f64 / elapsed.max(1e-9));
+        j["threads"] = serde_json::json!(threads);
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&j).unwrap_or_default()
+        ));
+    } else {
+        emit(&table(&exp, &summary, elapsed, threads));
+    }
+    Ok(0)
+}
+
+/// Write to stdout; a closed pipe (`| head`) is not an error worth a panic.
+fn emit(text: &str) {
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}
+
+fn pct(k: usize, n: usize) -> f64 {
+    if n == 0 {
+        0.0
+    } else {
+        100.0 * k as f64 / n as f64
+    }
+}
+
+/// The Table II-like table.
+fn table(exp: &Experiment, s: &Summary, elapsed: f64, threads: usize) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "{} trials of {}: policy {}, noise {}, drag {} (k = {:.4} 1/m), tracking {}, τ_p = {} ms, seed {}",
+        s.trials,
+        exp.scenario,
+        s.policy,
+        noise_label(exp.settings.noise),
+        if exp.drag.coefficient > 0.0 { "on" } else { "off" },
+        exp.drag.coefficient,
+        exp.settings.tracking.mode.name(),
+        exp.settings.planning_latency * 1e3,
+        s.seed
+    );
+    let paper = paper_row(&exp.scenario);
+    let _ = writeln!(
+        o,
+        "\n{:<26} {:>6} {:>8}   {:<16}{}",
+        "outcome",
+        "count",
+        "share",
+        "Wilson 95 %",
+        if paper.is_some() {
+            "   paper, Table II"
+        } else {
+            ""
+        }
+    );
+    let paper_total: usize = paper.map(|p| p.iter().sum()).unwrap_or(0);
+    for (i, o_) in [
+        Outcome::MissedObject,
+        Outcome::MissedTarget,
+        Outcome::Close,
+        Outcome::Success,
+    ]
+    .iter()
+    .enumerate()
+    {
+        let k = s.count(*o_);
+        let (lo, hi) = wilson_interval(k, s.planned);
+        let _ = write!(
+            o,
+            "{:<26} {:>6} {:>7.1} %   [{:>4.1}, {:>4.1}] %",
+            o_.label(),
+            k,
+            pct(k, s.planned),
+            100.0 * lo,
+            100.0 * hi
+        );
+        if let Some(p) = paper {
+            let _ = write!(o, "   {:>3} ({:.1} %)", p[i], pct(p[i], paper_total));
+        }
+        let _ = writeln!(o);
+    }
+    let _ = writeln!(
+        o,
+        "{:<26} {:>6}            (the shares above are of these){}",
+        "planned throws",
+        s.planned,
+        if paper.is_some() {
+            format!("   {paper_total:>3}")
+        } else {
+            String::new()
+        }
+    );
+    for o_ in [Outcome::NoPlan, Outcome::OutOfReach] {
+        let k = s.count(o_);
+        let (lo, hi) = wilson_interval(k, s.trials);
+        let _ = writeln!(
+            o,
+            "{:<26} {:>6} {:>7.1} %   [{:>4.1}, {:>4.1}] %   of all throws",
+            o_.label(),
+            k,
+            pct(k, s.trials),
+            100.0 * lo,
+            100.0 * hi
+        );
+    }
+    let _ = writeln!(o);
+    match s.median_miss {
+        Some(m) => {
+            let _ = writeln!(
+                o,
+                "median miss distance       {m:.4} m (over the batted throws)"
+            );
+        }
+        None => {
+            let _ = writeln!(o, "median miss distance       - (no throw was batted)");
+        }
+    }
+    if let Some(e) = s.median_prediction_error {
+        let _ = writeln!(
+            o,
+            "median prediction error    {e:.4} m (object position at the planned hit time)"
+        );
+    }
+    match s.plan_latency_us {
+        Some((m, p90)) => {
+            let _ = writeln!(
+                o,
+                "planning latency           median {m:.0} µs, p90 {p90:.0} µs (measured per attempt; {} attempts, {} plans)",
+                s.plan_attempts, s.plans_made
+            );
+        }
+        None => {
+            let _ = writeln!(o, "planning latency           - (no attempt)");
+        }
+    }
+    let _ = writeln!(
+        o,
+        "time                       {elapsed:.2} s on {threads} threads ({:.1} trials/s)",
+        s.trials as f64 / elapsed.max(1e-9)
+    );
+    o
+}
+
+/// Run `batting trial`.
+pub fn run_trial_detail(args: TrialArgs) -> Result<u8, BattingError> {
+    let exp = experiment(&args.common)?;
+    if args.common.json {
+        let j = detail_json(&exp, args.seed, args.index);
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string(&j).unwrap_or_default()
+        ));
+        return Ok(0);
+    }
+    let (r, series) = run_trial(&exp, args.seed, args.index, true);
+    let mut o = String::new();
+    use std::fmt::Write as _;
+    let _ = writeln!(
+        o,
+        "trial {} of seed {} ({}): policy {}, noise {}, drag k = {:.4} 1/m",
+        r.index,
+        args.seed,
+        exp.scenario,
+        exp.settings.policy.name(),
+        noise_label(exp.settings.noise),
+        exp.drag.coefficient
+    );
+    let t = &r.throw;
+    let _ = writeln!(
+        o,
+        "throw        from ({:.3}, {:.3}) m at ({:.3}, {:.3}) m/s, angle {:.3} rad, spin {:.2} rad/s; closest to J1 {:.3} m",
+        t.position.x, t.position.y, t.velocity.x, t.velocity.y, t.angle, t.angular_velocity, r.closest_to_j1
+    );
+    if let Some(sr) = &series {
+        let seen = sr.frames.iter().filter(|f| f.seen).count();
+        let _ = writeln!(
+            o,
+            "camera       {} frames up to the contact, {} seen; {} estimates",
+            sr.frames.len(),
+            seen,
+            sr.estimates.len()
+        );
+    }
+    if let Some(e) = &r.estimate {
+        let _ = writeln!(
+            o,
+            "estimate     at {:.4} s after {} frames: position error {:.2} mm (std {:.2}, {:.2} mm), velocity error {:.3} m/s",
+            e.time, e.frames, e.position_error * 1e3, e.std[0] * 1e3, e.std[1] * 1e3, e.velocity_error
+        );
+    }
+    let _ = writeln!(
+        o,
+        "planning     {} attempts, {} plans",
+        r.plan_attempts, r.plans_made
+    );
+    if let Some(p) = &r.plan {
+        let _ = writeln!(
+            o,
+            "plan         made at {:.4} s: hit {:.4} s, swing from {:.4} s, θ = ({:.4}, {:.4}), θ̇ = ({:.4}, {:.4}); predicted position off by {:.2} mm",
+            p.made_at, p.hit_time, p.motion_start_time, p.theta[0], p.theta[1], p.theta_dot[0], p.theta_dot[1], p.prediction_error * 1e3
+        );
+    }
+    if let Some(a) = &r.arm {
+        let _ = writeln!(
+            o,
+            "arm          {}: errors at the hit θ ({:+.4}, {:+.4}) rad, θ̇ ({:+.4}, {:+.4}) rad/s",
+            a.mode, a.theta_error[0], a.theta_error[1], a.theta_dot_error[0], a.theta_dot_error[1]
+        );
+    }
+    if let Some(c) = &r.contact {
+        let _ = writeln!(
+            o,
+            "contact      at {:.5} s ({:+.2} ms from the plan) on the {} at a = {:.4} m, point ({:.4}, {:.4}) ({:.2} mm from the plan)",
+            c.time,
+            c.time_error * 1e3,
+            c.feature.name(),
+            c.bat_distance,
+            c.point.x,
+            c.point.y,
+            c.point_error * 1e3
+        );
+    }
+    if let Some(i) = &r.impact {
+        let v = i.object_after.velocity;
+        let _ = writeln!(
+            o,
+            "impact       impulse {:.5} N·s, object leaves at ({:.3}, {:.3}) m/s, spin {:.2} rad/s",
+            i.impulse, v.x, v.y, i.object_after.angular_velocity
+        );
+    }
+    if let Some(m) = r.miss_distance {
+        let _ = writeln!(o, "miss         {:.4} m from the target", m);
+    }
+    if let Some(reason) = &r.no_plan_reason {
+        let _ = writeln!(o, "no plan      {reason}");
+    }
+    let _ = writeln!(o, "outcome      {}", r.outcome.label());
+    emit(&o);
+    Ok(0)
+}
