@@ -133,6 +133,41 @@ pub fn poly_roots_in(coeffs: &[f64], lo: f64, hi: f64) -> Vec<f64> {
     roots
 }
 
+/// Golden-section search for a maximum of `f` on `[a, b]` to width `tol`; returns the
+/// maximiser. Exact for unimodal `f`, a local maximum otherwise.
+pub fn golden_section_max(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
+    golden_section_min(|x| -f(x), a, b, tol)
+}
+
+/// Golden-section search for a minimum of `f` on `[a, b]` to width `tol`; returns the
+/// minimiser.
+pub fn golden_section_min(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
+    let ratio = (5f64.sqrt() - 1.0) / 2.0;
+    let mut c = b - ratio * (b - a);
+    let mut d = a + ratio * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    while (b - a).abs() > tol {
+        if fc <= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - ratio * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + ratio * (b - a);
+            fd = f(d);
+        }
+    }
+    if fc <= fd {
+        c
+    } else {
+        d
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

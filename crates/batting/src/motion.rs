@@ -146,6 +146,14 @@ pub struct SwingProblem {
     pub acceleration_limits: [f64; 2],
 }
 
+/// Grid points over `[−ω₁, ω₁]` in [`SwingProblem::margin`]: fine enough that the golden-section
+/// polish around the best point starts in the right basin for the piecewise-smooth max-min.
+pub const MARGIN_GRID: usize = 48;
+
+/// Relative width (of ω₁) to which the margin's maximiser is polished: the margin only guides
+/// the search, feasibility itself is decided exactly by [`SwingProblem::feasible_theta1_dot`].
+const MARGIN_TOLERANCE: f64 = 1e-6;
+
 /// Largest `|Δθ|` a joint can cover from rest in `time` (s) under speed limit `omega` and
 /// acceleration limit `delta`, with the bang-coast profile: `v(τ − v/(2δ))` at
 /// `v = min(ω, δτ)`. A cheap necessary condition used to skip hopeless poses.
@@ -213,6 +221,54 @@ impl SwingProblem {
         } else {
             v
         }
+    }
+
+    /// A slack made dimensionless, so that constraints of different units compare: speeds
+    /// over their limit, directions over `|Δθ_k| ω_k`, times over the time available.
+    fn normalized_slack(&self, constraint: Constraint, theta1_dot: f64) -> f64 {
+        let scale = match constraint {
+            Constraint::Speed1 => self.velocity_limits[0],
+            Constraint::Speed2 => self.velocity_limits[1],
+            Constraint::Direction1 => {
+                self.delta_theta[0].abs().max(1e-12) * self.velocity_limits[0]
+            }
+            Constraint::Direction2 => {
+                self.delta_theta[1].abs().max(1e-12) * self.velocity_limits[1]
+            }
+            _ => self.time_available.abs().max(1e-12),
+        };
+        self.slack(constraint, theta1_dot) / scale
+    }
+
+    /// The feasibility margin: the largest, over θ̇₁ ∈ [−ω₁, ω₁], of the smallest normalised
+    /// slack. Non-negative (up to the search's resolution) exactly when a feasible θ̇₁ exists,
+    /// and continuous in the pose, so the planner can climb it to find feasible ranges of
+    /// contacts narrower than its sampling step. A grid of [`MARGIN_GRID`] points, then golden
+    /// section around the best.
+    pub fn margin(&self) -> f64 {
+        let score = |x: f64| {
+            Constraint::ALL
+                .iter()
+                .map(|&c| self.normalized_slack(c, x))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let w1 = self.velocity_limits[0];
+        let step = 2.0 * w1 / MARGIN_GRID as f64;
+        let (mut best_x, mut best) = (0.0, f64::NEG_INFINITY);
+        for k in 0..MARGIN_GRID {
+            let x = -w1 + step * (k as f64 + 0.5);
+            let v = score(x);
+            if v > best {
+                (best_x, best) = (x, v);
+            }
+        }
+        let x = crate::math::golden_section_max(
+            score,
+            best_x - step,
+            best_x + step,
+            MARGIN_TOLERANCE * w1,
+        );
+        best.max(score(x))
     }
 
     /// Whether every constraint holds at θ̇₁ (the direction constraints strictly).

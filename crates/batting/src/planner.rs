@@ -16,7 +16,7 @@ use crate::flight::{closest_approach, ObjectState};
 use crate::impact::{
     arm_impact, arm_mobility, object_mobility, ImpactModel, ImpactObject, ImpactOutcome,
 };
-use crate::math::{rotation, Vec2};
+use crate::math::{golden_section_max, golden_section_min, rotation, Vec2};
 use crate::motion::{Interval, SwingProblem, SwingTiming, VelocityLine};
 use crate::shapes::{ObjectShape, Patch, SamplingDensity};
 use crate::task::{normal_batting_velocity, task_roots, TaskRoot};
@@ -268,6 +268,19 @@ impl<'a> HitTime<'a> {
     /// Evaluate all IK branches and task roots at one contact parameter; returns the furthest
     /// stage per branch and the candidates that passed the task condition.
     pub fn evaluate(&self, patch_index: usize, s: f64) -> ([Stage; 2], Vec<Candidate>) {
+        self.evaluate_with(patch_index, s, true)
+    }
+
+    /// As [`HitTime::evaluate`]; with `prefilter` false, poses that cannot cover their
+    /// displacement in time still yield (infeasible) candidates, whose
+    /// [`SwingProblem::margin`] then tells how far from feasible they are. The stages are the
+    /// same either way.
+    pub fn evaluate_with(
+        &self,
+        patch_index: usize,
+        s: f64,
+        prefilter: bool,
+    ) -> ([Stage; 2], Vec<Candidate>) {
         let problem = self.problem;
         let arm = &problem.arm;
         let patch = &problem.object.shape.as_shape().patches()[patch_index];
@@ -293,12 +306,17 @@ impl<'a> HitTime<'a> {
                 lambda1: 0.0,
                 lambda2: 0.0,
             };
-            if !SwingProblem::new(arm, pose.theta, dummy, self.time_available)
-                .displacement_possible()
-            {
+            let in_time = SwingProblem::new(arm, pose.theta, dummy, self.time_available)
+                .displacement_possible();
+            if !in_time && prefilter {
                 continue;
             }
-            stages[branch] = Stage::TaskDiscriminant;
+            let advance = |stage: &mut Stage, to: Stage| {
+                if in_time {
+                    *stage = (*stage).max(to);
+                }
+            };
+            advance(&mut stages[branch], Stage::TaskDiscriminant);
             let roots = task_roots(
                 self.object.velocity,
                 n,
@@ -308,7 +326,7 @@ impl<'a> HitTime<'a> {
             if roots.is_empty() {
                 continue;
             }
-            stages[branch] = Stage::TaskDirection;
+            advance(&mut stages[branch], Stage::TaskDirection);
             let r_o = p - self.object.position;
             let w = object_mobility(problem.object.mass, problem.object.inertia, r_o)
                 + arm_mobility(arm, pose.theta, p, problem.settings.impact_model);
@@ -321,7 +339,7 @@ impl<'a> HitTime<'a> {
                 if !root.is_valid() || normal_mobility <= 0.0 {
                     continue;
                 }
-                stages[branch] = stages[branch].max(Stage::JointVelocity);
+                advance(&mut stages[branch], Stage::JointVelocity);
                 let v_bn = normal_batting_velocity(
                     object_normal_velocity,
                     root.speed_change,
@@ -347,7 +365,7 @@ impl<'a> HitTime<'a> {
                     .filter(|(x, _)| swing.is_feasible(*x))
                     .min_by(|a, b| a.1.total_cmp(&b.1));
                 if optimum.is_some() {
-                    stages[branch] = Stage::Feasible;
+                    advance(&mut stages[branch], Stage::Feasible);
                 }
                 out.push(Candidate {
                     patch: patch_index,
@@ -389,163 +407,348 @@ impl<'a> HitTime<'a> {
         (all, counts)
     }
 
-    /// The best feasible candidate for `(patch, s, branch, root)`, or `None`.
-    fn feasible_energy(&self, patch: usize, s: f64, key: (usize, usize)) -> Option<Candidate> {
-        let (_, cands) = self.evaluate(patch, s);
-        cands
-            .into_iter()
-            .find(|c| (c.branch, c.root) == key && c.optimum.is_some())
+    /// The candidate for `key = (IK branch, task root)` at a contact parameter, evaluated
+    /// without the displacement prefilter.
+    fn candidate(&self, patch: usize, s: f64, key: Key) -> Option<Candidate> {
+        let (_, cands) = self.evaluate_with(patch, s, false);
+        cands.into_iter().find(|c| (c.branch, c.root) == key)
     }
 
     /// Sample, then refine; the minimum-energy feasible candidate and the stage counts.
+    ///
+    /// Per patch and per key (IK branch, task root), on top of the samples:
+    /// * the ends of every run of feasible samples are found by bisection on the contact
+    ///   parameter (the optimum usually sits at such an end), and the energy is minimised by
+    ///   golden section around the run's best sample;
+    /// * between infeasible samples, the feasibility margin ([`SwingProblem::margin`]) is
+    ///   climbed by golden section where it peaks near zero, so feasible ranges narrower than
+    ///   the sampling step are found too, then refined as above.
+    ///
+    /// A polygon's vertex cones are also evaluated at their ends.
     pub fn optimize(&self) -> (Option<Candidate>, StageCounts) {
-        let (samples, counts) = self.sample();
-        if counts.feasible() == 0 {
-            return (None, counts);
-        }
+        let density = self.density();
         let patches = self.problem.object.shape.as_shape().patches();
-        let tol = self.problem.settings.refine_tolerance;
+        let mut counts = StageCounts::default();
         let mut best: Option<Candidate> = None;
-        let offer = |c: Candidate, best: &mut Option<Candidate>| {
-            let e = c.optimum.map(|o| o.1).unwrap_or(f64::INFINITY);
-            if best
-                .as_ref()
-                .and_then(|b| b.optimum)
-                .map(|o| e < o.1)
-                .unwrap_or(true)
-            {
-                *best = Some(c);
-            }
-        };
-        for (pi, row) in samples.iter().enumerate() {
-            let (lo, hi, periodic) = patches[pi].parameter_range();
-            let period = hi - lo;
-            let count = row.len();
-            let mut keys: Vec<(usize, usize)> = row
-                .iter()
-                .flat_map(|(_, cs)| {
-                    cs.iter()
-                        .filter(|c| c.optimum.is_some())
-                        .map(|c| (c.branch, c.root))
+        for (pi, patch) in patches.iter().enumerate() {
+            let (lo, hi, periodic) = patch.parameter_range();
+            let mut row: SampledPatch = patch
+                .samples(&density)
+                .into_iter()
+                .map(|s| {
+                    let (stages, cands) = self.evaluate_with(pi, s, false);
+                    for st in stages {
+                        counts.add(st);
+                    }
+                    (s, cands)
                 })
+                .collect();
+            if !periodic {
+                if row.first().is_some_and(|(s, _)| *s > lo) {
+                    row.insert(0, (lo, self.evaluate_with(pi, lo, false).1));
+                }
+                if row.last().is_some_and(|(s, _)| *s < hi) {
+                    row.push((hi, self.evaluate_with(pi, hi, false).1));
+                }
+            }
+            let mut keys: Vec<Key> = row
+                .iter()
+                .flat_map(|(_, cs)| cs.iter().map(|c| (c.branch, c.root)))
                 .collect();
             keys.sort();
             keys.dedup();
+            let refiner = RowRefiner {
+                ctx: self,
+                patch: pi,
+                row: &row,
+                period: if periodic { Some(hi - lo) } else { None },
+                tolerance: self.problem.settings.refine_tolerance,
+            };
             for key in keys {
-                let energy: Vec<Option<f64>> = row
-                    .iter()
-                    .map(|(_, cs)| {
-                        cs.iter()
-                            .find(|c| (c.branch, c.root) == key)
-                            .and_then(|c| c.optimum.map(|o| o.1))
-                    })
-                    .collect();
-                let mut best_index = None;
-                for (i, (_, cs)) in row.iter().enumerate() {
-                    if let Some(c) = cs
-                        .iter()
-                        .find(|c| (c.branch, c.root) == key && c.optimum.is_some())
-                    {
-                        offer(c.clone(), &mut best);
-                        if best_index
-                            .map(|b: usize| energy[i] < energy[b])
-                            .unwrap_or(true)
-                        {
-                            best_index = Some(i);
-                        }
-                    }
-                }
-                // Neighbour parameters, unwrapped across the period for a closed boundary.
-                let neighbour = |i: usize, step: isize| -> Option<f64> {
-                    let j = i as isize + step;
-                    if (0..count as isize).contains(&j) {
-                        Some(row[j as usize].0)
-                    } else if periodic && count > 1 {
-                        let jj = j.rem_euclid(count as isize) as usize;
-                        Some(row[jj].0 + if step > 0 { period } else { -period })
-                    } else {
-                        None
-                    }
-                };
-                // Ends of feasible ranges: bisection between a feasible and an infeasible sample.
-                for i in 0..count {
-                    for step in [-1isize, 1] {
-                        let j = i as isize + step;
-                        let jj = if periodic {
-                            j.rem_euclid(count as isize)
-                        } else {
-                            j
-                        };
-                        if !(0..count as isize).contains(&jj)
-                            || energy[i].is_none()
-                            || energy[jj as usize].is_some()
-                        {
-                            continue;
-                        }
-                        let Some(s_out) = neighbour(i, step) else {
-                            continue;
-                        };
-                        let (mut s_in, mut s_out) = (row[i].0, s_out);
-                        while (s_out - s_in).abs() > tol {
-                            let mid = 0.5 * (s_in + s_out);
-                            if self.feasible_energy(pi, mid, key).is_some() {
-                                s_in = mid;
-                            } else {
-                                s_out = mid;
-                            }
-                        }
-                        if let Some(c) = self.feasible_energy(pi, s_in, key) {
-                            offer(c, &mut best);
-                        }
-                    }
-                }
-                // Golden section around the best sample.
-                if let Some(i) = best_index {
-                    let a = neighbour(i, -1).unwrap_or(row[i].0);
-                    let b = neighbour(i, 1).unwrap_or(row[i].0);
-                    if b > a {
-                        let f = |s: f64| {
-                            self.feasible_energy(pi, s, key)
-                                .and_then(|c| c.optimum.map(|o| o.1))
-                                .unwrap_or(f64::INFINITY)
-                        };
-                        let s_best = golden_section(f, a, b, tol);
-                        if let Some(c) = self.feasible_energy(pi, s_best, key) {
-                            offer(c, &mut best);
-                        }
-                    }
-                }
+                refiner.refine(key, &mut best);
             }
         }
         (best, counts)
     }
 }
 
-/// Golden-section search for a minimum of `f` on `[a, b]` to width `tol`.
-fn golden_section(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
-    let ratio = (5f64.sqrt() - 1.0) / 2.0;
-    let mut c = b - ratio * (b - a);
-    let mut d = a + ratio * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    while (b - a).abs() > tol {
-        if fc <= fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - ratio * (b - a);
-            fc = f(c);
+/// A candidate's identity along a patch: (IK branch, task-root index).
+type Key = (usize, usize);
+
+/// What one key gives at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum KeyValue {
+    /// No candidate: the pose or the task condition fails.
+    Absent,
+    /// A candidate without a feasible θ̇₁, with its feasibility margin (≤ 0).
+    Infeasible(f64),
+    /// A feasible candidate with its minimum energy (J).
+    Feasible(f64),
+}
+
+/// A margin this far below zero at a peak (extrapolated) is not worth climbing: the margin is
+/// dimensionless (slacks over their scale), and between samples it changes by a few hundredths
+/// at most where feasible slivers hide (found on the regression cases of `tests/planner_properties.rs`).
+const SLIVER_SEARCH_MARGIN: f64 = 0.05;
+
+/// The margin given to "no candidate" while climbing: far below any real margin.
+const ABSENT_MARGIN: f64 = -1e3;
+
+/// Refinement of the samples of one patch.
+struct RowRefiner<'r, 'a> {
+    ctx: &'r HitTime<'a>,
+    patch: usize,
+    row: &'r [(f64, Vec<Candidate>)],
+    /// The parameter period of a closed patch.
+    period: Option<f64>,
+    tolerance: f64,
+}
+
+impl RowRefiner<'_, '_> {
+    /// The parameter of sample `j`, which may lie outside the row for a closed patch (unwrapped).
+    fn param(&self, j: isize) -> Option<f64> {
+        let n = self.row.len() as isize;
+        if (0..n).contains(&j) {
+            return Some(self.row[j as usize].0);
+        }
+        let period = self.period?;
+        let turns = j.div_euclid(n) as f64;
+        Some(self.row[j.rem_euclid(n) as usize].0 + turns * period)
+    }
+
+    fn value_at(&self, j: isize, key: Key) -> KeyValue {
+        let n = self.row.len() as isize;
+        let index = if self.period.is_some() {
+            j.rem_euclid(n)
         } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + ratio * (b - a);
-            fd = f(d);
+            j
+        };
+        if !(0..n).contains(&index) {
+            return KeyValue::Absent;
+        }
+        classify(
+            self.row[index as usize]
+                .1
+                .iter()
+                .find(|c| (c.branch, c.root) == key),
+        )
+    }
+
+    fn offer(c: Candidate, best: &mut Option<Candidate>) {
+        let Some((_, e)) = c.optimum else { return };
+        if best
+            .as_ref()
+            .and_then(|b| b.optimum)
+            .is_none_or(|o| e < o.1)
+        {
+            *best = Some(c);
         }
     }
-    if fc <= fd {
-        c
-    } else {
-        d
+
+    fn feasible(&self, s: f64, key: Key) -> Option<Candidate> {
+        self.ctx
+            .candidate(self.patch, s, key)
+            .filter(|c| c.optimum.is_some())
+    }
+
+    /// Bisect between a feasible `inside` and an infeasible `outside` parameter; offer the
+    /// feasible end.
+    fn bisect_end(
+        &self,
+        key: Key,
+        mut inside: f64,
+        mut outside: f64,
+        best: &mut Option<Candidate>,
+    ) {
+        while (outside - inside).abs() > self.tolerance {
+            let mid = 0.5 * (inside + outside);
+            if self.feasible(mid, key).is_some() {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        if let Some(c) = self.feasible(inside, key) {
+            Self::offer(c, best);
+        }
+    }
+
+    /// Golden-section minimum of the energy on `[a, b]` (infeasible counts as +∞).
+    fn minimize_energy(&self, key: Key, a: f64, b: f64, best: &mut Option<Candidate>) {
+        if b <= a {
+            return;
+        }
+        let energy = |s: f64| {
+            self.feasible(s, key)
+                .and_then(|c| c.optimum.map(|o| o.1))
+                .unwrap_or(f64::INFINITY)
+        };
+        let s_best = golden_section_min(energy, a, b, self.tolerance);
+        if let Some(c) = self.feasible(s_best, key) {
+            Self::offer(c, best);
+        }
+    }
+
+    fn refine(&self, key: Key, best: &mut Option<Candidate>) {
+        let n = self.row.len() as isize;
+        let values: Vec<KeyValue> = (0..n).map(|j| self.value_at(j, key)).collect();
+        let margin = |v: KeyValue| match v {
+            KeyValue::Absent => ABSENT_MARGIN,
+            KeyValue::Infeasible(m) => m,
+            KeyValue::Feasible(_) => 0.0,
+        };
+        for j in 0..n {
+            let here = values[j as usize];
+            let (left, right) = (self.value_at(j - 1, key), self.value_at(j + 1, key));
+            let (Some(s), s_left, s_right) = (self.param(j), self.param(j - 1), self.param(j + 1))
+            else {
+                continue;
+            };
+            match here {
+                KeyValue::Feasible(e) => {
+                    if let Some(c) = self.row[j as usize]
+                        .1
+                        .iter()
+                        .find(|c| (c.branch, c.root) == key)
+                    {
+                        Self::offer(c.clone(), best);
+                    }
+                    // Ends of the feasible run.
+                    for (side, s_out) in [(left, s_left), (right, s_right)] {
+                        if let (false, Some(s_out)) = (matches!(side, KeyValue::Feasible(_)), s_out)
+                        {
+                            self.bisect_end(key, s, s_out, best);
+                        }
+                    }
+                    // The run's best sample: golden section between its neighbours.
+                    let better = |v: KeyValue| matches!(v, KeyValue::Feasible(f) if f < e);
+                    if !better(left) && !better(right) {
+                        self.minimize_energy(key, s_left.unwrap_or(s), s_right.unwrap_or(s), best);
+                    }
+                }
+                KeyValue::Infeasible(m) => {
+                    if matches!(left, KeyValue::Feasible(_))
+                        || matches!(right, KeyValue::Feasible(_))
+                    {
+                        continue; // the feasible neighbour's bisection covers this gap
+                    }
+                    let (ml, mr) = (margin(left), margin(right));
+                    if m < ml || m < mr {
+                        continue; // not a peak of the margin
+                    }
+                    let peak = match (left, right) {
+                        (KeyValue::Infeasible(_), KeyValue::Infeasible(_)) => {
+                            let curvature = 2.0 * m - ml - mr;
+                            if curvature > 0.0 {
+                                m + (mr - ml).powi(2) / (8.0 * curvature)
+                            } else {
+                                m
+                            }
+                        }
+                        (KeyValue::Infeasible(o), _) | (_, KeyValue::Infeasible(o)) => {
+                            m + (m - o).max(0.0)
+                        }
+                        _ => m,
+                    };
+                    if peak < -SLIVER_SEARCH_MARGIN {
+                        continue;
+                    }
+                    let (a, b) = (s_left.unwrap_or(s), s_right.unwrap_or(s));
+                    if let Some(found) = self.climb_margin(key, a, b) {
+                        let c = self.feasible(found, key);
+                        if let Some(c) = c {
+                            Self::offer(c, best);
+                        }
+                        self.bisect_end(key, found, a, best);
+                        self.bisect_end(key, found, b, best);
+                    }
+                }
+                KeyValue::Absent => {}
+            }
+            // Where this key stops existing (IK or task condition), the other IK branch may
+            // exist only in a sliver: at the reachability limit (19) the two branches of
+            // eq. (20) merge. Look at every key just inside the existence boundary.
+            if here != KeyValue::Absent {
+                for (side, s_out) in [(left, s_left), (right, s_right)] {
+                    if let (KeyValue::Absent, Some(s_out)) = (side, s_out) {
+                        self.explore_existence_boundary(key, s, s_out, best);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Bisect where `key` stops existing between `inside` and `outside`, then refine every
+    /// other key found there.
+    fn explore_existence_boundary(
+        &self,
+        key: Key,
+        mut inside: f64,
+        mut outside: f64,
+        best: &mut Option<Candidate>,
+    ) {
+        let start = inside;
+        while (outside - inside).abs() > self.tolerance {
+            let mid = 0.5 * (inside + outside);
+            if self.ctx.candidate(self.patch, mid, key).is_some() {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        let (_, here) = self.ctx.evaluate_with(self.patch, inside, false);
+        for c in here {
+            let other = (c.branch, c.root);
+            if other == key {
+                continue;
+            }
+            if c.optimum.is_some() {
+                Self::offer(c, best);
+                self.bisect_end(other, inside, start, best);
+                self.bisect_end(other, inside, outside, best);
+            } else if let Some(found) =
+                self.climb_margin(other, start.min(inside), start.max(inside))
+            {
+                if let Some(f) = self.feasible(found, other) {
+                    Self::offer(f, best);
+                }
+                self.bisect_end(other, found, start, best);
+                self.bisect_end(other, found, inside, best);
+            }
+        }
+    }
+
+    /// Climb the feasibility margin on `[a, b]`; the first feasible parameter met, if any.
+    fn climb_margin(&self, key: Key, a: f64, b: f64) -> Option<f64> {
+        if b <= a {
+            return None;
+        }
+        let found = std::cell::Cell::new(None);
+        let objective = |s: f64| {
+            if found.get().is_some() {
+                return 1.0;
+            }
+            match classify(self.ctx.candidate(self.patch, s, key).as_ref()) {
+                KeyValue::Feasible(_) => {
+                    found.set(Some(s));
+                    1.0
+                }
+                KeyValue::Infeasible(m) => m,
+                KeyValue::Absent => ABSENT_MARGIN,
+            }
+        };
+        let s = golden_section_max(objective, a, b, self.tolerance.max(1e-6 * (b - a)));
+        found.get().or_else(|| self.feasible(s, key).map(|_| s))
+    }
+}
+
+fn classify(c: Option<&Candidate>) -> KeyValue {
+    match c {
+        None => KeyValue::Absent,
+        Some(c) => match c.optimum {
+            Some((_, e)) => KeyValue::Feasible(e),
+            None => KeyValue::Infeasible(c.swing.margin().min(0.0)),
+        },
     }
 }
 
