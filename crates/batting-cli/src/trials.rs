@@ -32,7 +32,7 @@ pub struct CommonArgs {
     #[arg(long, default_value = "paper")]
     pub policy: String,
     /// Sensing and actuation errors: paper (the paper's sizes), none (exact), or a factor.
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = "paper", allow_hyphen_values = true)]
     pub noise: String,
     /// Air drag in the world: on (from the object's body) or off.
     #[arg(long, default_value = "on")]
@@ -42,12 +42,16 @@ pub struct CommonArgs {
     #[arg(long, default_value = "dynamics")]
     pub tracking: String,
     /// Planning latency τ_p charged to each plan (s).
-    #[arg(long, default_value_t = 0.0052)]
+    #[arg(long, default_value_t = 0.0052, allow_negative_numbers = true)]
     pub latency: f64,
     /// What the planner is told the object's state at a hit time is: estimator (the
     /// drag-aware prediction) or ballistic (the planner's own drag-free extrapolation).
     #[arg(long, default_value = "estimator")]
     pub prediction: String,
+    /// Correct the planner's aim for the drag of the post-impact flight (3 iterations; not in
+    /// the paper, whose planner aims a drag-free flight).
+    #[arg(long)]
+    pub compensate_drag: bool,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -128,6 +132,7 @@ fn experiment(c: &CommonArgs) -> Result<Experiment, BattingError> {
         policy: Policy::parse(&c.policy)?,
         noise: parse_noise(&c.noise)?,
         planning_latency: c.latency,
+        drag_compensation: if c.compensate_drag { 3 } else { 0 },
         ..SimSettings::default()
     };
     s.world.drag = match c.drag.as_str() {
@@ -232,6 +237,7 @@ pub fn run_trials(args: TrialsArgs) -> Result<u8, BattingError> {
         j["drag_k"] = serde_json::json!(exp.drag.coefficient);
         j["tracking"] = serde_json::json!(exp.settings.tracking.mode.name());
         j["planning_latency_s"] = serde_json::json!(exp.settings.planning_latency);
+        j["drag_compensation"] = serde_json::json!(exp.settings.drag_compensation);
         j["elapsed_s"] = serde_json::json!(elapsed);
         j["trials_per_s"] = serde_json::json!(args.n as f64 / elapsed.max(1e-9));
         j["threads"] = serde_json::json!(threads);
@@ -264,13 +270,18 @@ fn table(exp: &Experiment, s: &Summary, elapsed: f64, threads: usize) -> String 
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "{} trials of {}: policy {}, noise {}, drag {} (k = {:.4} 1/m), tracking {}, τ_p = {} ms, seed {}",
+        "{} trials of {}: policy {}, noise {}, drag {} (k = {:.4} 1/m){}, tracking {}, τ_p = {} ms, seed {}",
         s.trials,
         exp.scenario,
         s.policy,
         noise_label(exp.settings.noise),
         if exp.drag.coefficient > 0.0 { "on" } else { "off" },
         exp.drag.coefficient,
+        if exp.settings.drag_compensation > 0 {
+            ", aim compensated for drag"
+        } else {
+            ""
+        },
         exp.settings.tracking.mode.name(),
         exp.settings.planning_latency * 1e3,
         s.seed

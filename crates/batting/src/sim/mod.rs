@@ -26,9 +26,10 @@
 //! [`Prediction::Estimator`] (default) the object's state at each scanned hit time is the
 //! estimator's drag-aware prediction, handed to the planner as the ballistic state at `now`
 //! that reaches exactly that state at the hit time (see [`trial::plan_from_prediction`]). After
-//! the impact it is not bridged: the planner aims a drag-free flight at the target and drag
-//! shortens it. That gap is real (the paper's robot faced it too) and is part of what the
-//! trials measure; `--drag off` removes it.
+//! the impact it is not bridged by default: the planner aims a drag-free flight at the target
+//! and drag shortens it. That gap is real (the paper's robot faced it too) and is part of what
+//! the trials measure; `--drag off` removes it, and [`SimSettings::drag_compensation`]
+//! (`--compensate-drag`) corrects the aim for it.
 //!
 //! **Seeds.** Every trial's random streams (throw, camera noise, arm errors) derive from
 //! `(master seed, trial index)` only ([`trial_seed`]), so results do not depend on the number
@@ -129,6 +130,12 @@ pub struct SimSettings {
     pub max_plan_attempts: usize,
     /// How long after the planned hit time the bat is followed for a contact (s). Default 0.1.
     pub follow_through: f64,
+    /// Drag compensation of the aim (not in the paper; `--compensate-drag`): after each plan,
+    /// the planned post-impact flight is flown with the world's drag law, and the planner is
+    /// run again at the same hit time with its target moved by the predicted shortfall, this
+    /// many times ([`trial::compensate_drag`]). Default 0: the paper's planner, which aims a
+    /// drag-free flight.
+    pub drag_compensation: usize,
 }
 
 impl Default for SimSettings {
@@ -146,6 +153,7 @@ impl Default for SimSettings {
             prediction: Prediction::Estimator,
             max_plan_attempts: 150,
             follow_through: 0.1,
+            drag_compensation: 0,
         }
     }
 }
@@ -178,6 +186,12 @@ impl SimSettings {
             ));
         }
         non_negative("follow_through", self.follow_through)?;
+        if self.drag_compensation > 20 {
+            return Err(BattingError::field(
+                "drag_compensation",
+                "at most 20 iterations",
+            ));
+        }
         if self.follow_through > 1.0 {
             return Err(BattingError::field("follow_through", "must be at most 1 s"));
         }
@@ -216,3 +230,6 @@ pub fn stream_rng(trial_seed: u64, stream: Stream) -> rand_pcg::Pcg64Mcg {
     use rand::SeedableRng;
     rand_pcg::Pcg64Mcg::seed_from_u64(splitmix64(trial_seed ^ splitmix64(stream as u64)))
 }
+
+#[cfg(test)]
+mod tests;

@@ -14,9 +14,11 @@
 //!   standard deviation [`TrackingSettings::model_error`] (times the noise scale). `b` is the
 //!   holding torque the (slow) integral action has settled to while the arm rested at `θ⁰`, so
 //!   the swing starts exactly at rest at `θ⁰`. Tracking errors then come from the mismatch of
-//!   the feed-forward, largest after the acceleration switches; the default sizes are
-//!   calibrated so that the errors at the impact are of the sizes the paper measured (Sec. V),
-//!   see [`TrackingSettings::model_error`].
+//!   the feed-forward, largest after the acceleration switches; the defaults are calibrated so
+//!   that the errors at the impact are of the sizes the paper measured (Sec. V) for joint 2 and
+//!   for joint 1's velocity (joint 1's angle error comes out smaller), see
+//!   [`TrackingSettings::model_error`]. RK4 steps are split at the reference's acceleration
+//!   switches, so an exact model tracks to 10⁻¹⁰ rad.
 //! * **`ErrorModel`**: the executed state is the reference plus a smooth Gaussian error
 //!   `e_k(t) = a_k cos Ω_k t + b_k sin Ω_k t`, `a_k, b_k ~ N(0, σ_k²)`, so `e_k(t) ~ N(0, σ_k²)`
 //!   and `ė_k(t) ~ N(0, (Ω_k σ_k)²)` at every instant. The paper's "within" sizes (joint angles
@@ -66,15 +68,21 @@ pub struct TrackingSettings {
     pub velocity_error: [f64; 2],
     /// `Dynamics`: relative standard deviation of each true mass property (m₁, m₂, m_b, d₁, d₂,
     /// d_b, σ₁, σ₂, σ_b) from the controller's model (unitless). Default 0.08, calibrated with
-    /// the default bandwidth so that the errors at impact are of the paper's sizes.
+    /// the default bandwidth on the swings planned for the built-in ping-pong and hexagon
+    /// throws: the 95th percentiles of the errors at the hit are then (0.0007, 0.016) rad and
+    /// (0.012, 0.064) rad/s against the paper's (0.0026, 0.016) and (0.012, 0.065). Joint 1's
+    /// angle error is 3.7 times smaller than the paper's: with one controller, its velocity
+    /// and angle errors cannot both match (the paper's ratio of 4.6 /s would need a loop far
+    /// too slow for the swing). Test `dynamics_errors_have_the_papers_sizes` checks this.
     pub model_error: f64,
-    /// `Dynamics`: natural frequency ω_n of each joint's closed loop (rad/s). Default (25, 25).
+    /// `Dynamics`: natural frequency ω_n of each joint's closed loop (rad/s). Default (25, 11),
+    /// chosen with `model_error` for the paper's error sizes.
     pub bandwidth: [f64; 2],
     /// `Dynamics`: joint torque limits `|τ_k| ≤ limit` (N·m). Default (60, 25): above what the
     /// planned swings need (at most about 40 and 12 N·m, gravity included), so the limits bind
     /// only for swings near the acceleration limits with a large model error.
     pub torque_limits: [f64; 2],
-    /// `Dynamics`: RK4 step and sample spacing (s). Default 0.25 ms (ω_n · step = 0.006).
+    /// `Dynamics`: RK4 step and sample spacing (s). Default 0.25 ms (ω_n · step ≤ 0.006).
     pub step: f64,
 }
 
@@ -85,7 +93,7 @@ impl Default for TrackingSettings {
             angle_error: [0.0026, 0.016],
             velocity_error: [0.012, 0.065],
             model_error: 0.08,
-            bandwidth: [25.0, 25.0],
+            bandwidth: [25.0, 11.0],
             torque_limits: [60.0, 25.0],
             step: 2.5e-4,
         }

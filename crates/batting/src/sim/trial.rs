@@ -148,8 +148,11 @@ pub struct PlanRecord {
     pub prediction_error: f64,
     /// Planned post-impact velocity of the object (m/s).
     pub planned_velocity_after: Vec2,
-    /// Closest approach to the target under the planner's (drag-free) model (m).
+    /// Closest approach to the planner's target under its (drag-free) model (m).
     pub planned_miss: f64,
+    /// Closest approach to the target of the planned post-impact flight flown with the world's
+    /// drag law (m): what the plan would give if everything else went to plan.
+    pub planned_miss_with_drag: f64,
     /// Energy of the arm at the hit under the planner's energy model (J).
     pub energy: f64,
 }
@@ -496,6 +499,65 @@ fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [a[0] - b[0], a[1] - b[1]]
 }
 
+/// The closest approach to the target of a plan's post-impact flight under the world's drag
+/// law: `(closest point (m), distance (m))`.
+fn dragged_arrival(exp: &Experiment, plan: &Plan) -> (Vec2, f64) {
+    let s = &exp.settings;
+    let after = ObjectState {
+        position: plan.object_at_impact.position,
+        angle: plan.object_at_impact.angle,
+        velocity: plan.impact.object_velocity,
+        angular_velocity: plan.impact.object_angular_velocity,
+    };
+    let floor = s.world.floor.min(exp.problem.target.y);
+    let f = Flight::simulate(
+        after,
+        plan.hit_time,
+        exp.drag,
+        exp.problem.gravity,
+        s.world.step,
+        floor,
+        s.world.horizon,
+    );
+    let (t, d) = f.closest_approach(exp.problem.target);
+    (f.state_at(t).position, d)
+}
+
+/// Drag compensation of a plan's aim ([`SimSettings::drag_compensation`] iterations): the
+/// planned post-impact flight is flown with drag; its closest point `c` to the target `d`
+/// moves the aim `a ← a + (d − c)`, and the planner runs again at the same hit time, from the
+/// same predicted object state, with target `a`. The plan whose dragged flight passes closest
+/// to `d` is kept (the plan's own `miss_distance` is then relative to its aim).
+pub fn compensate_drag(exp: &Experiment, plan: Box<Plan>, now: f64) -> Box<Plan> {
+    let target = exp.problem.target;
+    let g = exp.problem.gravity;
+    let virt = plan.object_at_impact.after(-(plan.hit_time - now), g);
+    let mut problem = exp.problem.clone();
+    problem.settings.hit_time = Some(plan.hit_time);
+    let (mut c, mut best_d) = dragged_arrival(exp, &plan);
+    let mut best = plan;
+    let mut aim = target;
+    for _ in 0..exp.settings.drag_compensation {
+        if best_d < 1e-4 {
+            break;
+        }
+        aim += target - c;
+        problem.target = aim;
+        match problem.plan(&virt, now) {
+            PlanOutcome::Planned(p) => {
+                let (c2, d2) = dragged_arrival(exp, &p);
+                c = c2;
+                if d2 < best_d {
+                    best_d = d2;
+                    best = p;
+                }
+            }
+            PlanOutcome::Infeasible(_) => break,
+        }
+    }
+    best
+}
+
 /// One planning attempt at `now` from `predict`, recorded in `rec` (and `series`).
 fn attempt(
     exp: &Experiment,
@@ -510,6 +572,12 @@ fn attempt(
     let outcome = match exp.settings.prediction {
         Prediction::Estimator => plan_from_prediction(problem, now, predict),
         Prediction::Ballistic => problem.plan(&predict(now), now),
+    };
+    let outcome = match outcome {
+        PlanOutcome::Planned(p) if exp.settings.drag_compensation > 0 => {
+            PlanOutcome::Planned(compensate_drag(exp, p, now))
+        }
+        other => other,
     };
     rec.plan_wall_us.push(clock.elapsed().as_secs_f64() * 1e6);
     let (planned, attempt) = match outcome {
@@ -772,6 +840,7 @@ pub fn run_trial(
         prediction_error: (plan.object_at_impact.position - true_at_hit.position).norm(),
         planned_velocity_after: plan.impact.object_velocity,
         planned_miss: plan.miss_distance,
+        planned_miss_with_drag: dragged_arrival(exp, plan).1,
         energy: plan.energy,
     });
     if let Some(sr) = series.as_mut() {

@@ -1,0 +1,215 @@
+//! `batting trials` and `batting trial` as a user runs them: the JSON contract of issue 3,
+//! the trace file, identical results whatever the thread count, the exact-world check, and
+//! bad settings (exit code 2, one line on stderr, never a panic).
+
+use serde_json::Value;
+use std::process::{Command, Output};
+
+fn batting(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_batting"))
+        .args(args)
+        .output()
+        .expect("run batting")
+}
+
+fn json(o: &Output) -> Value {
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("JSON on stdout")
+}
+
+const OUTCOMES: [&str; 6] = [
+    "missed_object",
+    "missed_target",
+    "close",
+    "success",
+    "no_plan",
+    "out_of_reach",
+];
+
+#[test]
+fn trials_json_has_the_issue_keys_and_counts_every_trial() {
+    let j = json(&batting(&[
+        "trials", "--object", "pingpong", "--n", "16", "--seed", "4", "--json",
+    ]));
+    assert_eq!(j["trials"], 16);
+    assert_eq!(j["policy"], "paper");
+    assert_eq!(j["seed"], 4);
+    let total: u64 = OUTCOMES
+        .iter()
+        .map(|k| j["outcomes"][k].as_u64().expect(k))
+        .sum();
+    assert_eq!(total, 16);
+    assert!(j["median_miss_m"].is_number() || j["median_miss_m"].is_null());
+    assert!(j["plan_latency_us"]["median"].is_number());
+    assert!(j["plan_latency_us"]["p90"].is_number());
+}
+
+#[test]
+fn exact_world_with_perfect_knowledge_succeeds_on_every_planned_throw() {
+    // The circle: no line contacts, so every planned throw must succeed within 1 mm.
+    let dir = std::env::temp_dir().join(format!("batting-trials-exact-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let trace = dir.join("trace.jsonl");
+    let j = json(&batting(&[
+        "trials",
+        "--object",
+        "pingpong",
+        "--n",
+        "20",
+        "--seed",
+        "2",
+        "--policy",
+        "perfect",
+        "--noise",
+        "none",
+        "--drag",
+        "off",
+        "--json",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]));
+    let planned = 20
+        - j["outcomes"]["no_plan"].as_u64().unwrap()
+        - j["outcomes"]["out_of_reach"].as_u64().unwrap();
+    assert!(planned >= 10);
+    assert_eq!(j["outcomes"]["success"].as_u64().unwrap(), planned);
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let lines: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 20);
+    for (i, l) in lines.iter().enumerate() {
+        assert_eq!(l["index"], i as u64);
+        for key in ["throw", "estimate", "plan", "contact", "impact", "outcome"] {
+            assert!(l.get(key).is_some(), "{key}");
+        }
+        if l["outcome"] == "success" {
+            assert!(l["miss_distance"].as_f64().unwrap() < 1e-3);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_trials() {
+    let dir = std::env::temp_dir().join(format!("batting-trials-threads-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |threads: &str| {
+        let trace = dir.join(format!("t{threads}.jsonl"));
+        let j = json(&batting(&[
+            "trials",
+            "--object",
+            "hexagon",
+            "--n",
+            "10",
+            "--seed",
+            "7",
+            "--threads",
+            threads,
+            "--json",
+            "--trace",
+            trace.to_str().unwrap(),
+        ]));
+        (
+            j["outcomes"].clone(),
+            std::fs::read_to_string(&trace).unwrap(),
+        )
+    };
+    let (o1, t1) = run("1");
+    let (o2, t2) = run("2");
+    assert_eq!(o1, o2);
+    assert_eq!(t1, t2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn trial_json_is_one_trial_with_its_time_series() {
+    let j = json(&batting(&[
+        "trial", "--seed", "3", "--object", "hexagon", "--json",
+    ]));
+    assert_eq!(j["seed"], 3);
+    assert_eq!(j["index"], 0);
+    for key in [
+        "truth",
+        "frames",
+        "estimates",
+        "plans",
+        "arm",
+        "post_impact",
+        "step",
+    ] {
+        assert!(j["series"].get(key).is_some(), "series.{key}");
+    }
+    assert!(j["scene"]["object"]["geometry"]["kind"] == "polygon");
+    assert!(!j["series"]["truth"].as_array().unwrap().is_empty());
+    // The same trial as index 0 of `batting trials --seed 3`.
+    let dir = std::env::temp_dir().join(format!("batting-trial-one-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let trace = dir.join("t.jsonl");
+    let o = batting(&[
+        "trials",
+        "--object",
+        "hexagon",
+        "--n",
+        "1",
+        "--seed",
+        "3",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let line: Value =
+        serde_json::from_str(std::fs::read_to_string(&trace).unwrap().trim()).unwrap();
+    assert_eq!(line, j["trial"]);
+    let _ = std::fs::remove_dir_all(&dir);
+    // The human summary runs too.
+    let o = batting(&["trial", "--seed", "3"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("outcome"));
+}
+
+#[test]
+fn bad_settings_exit_2_with_one_line() {
+    let cases: &[&[&str]] = &[
+        &["trials", "--policy", "psychic"],
+        &["trials", "--noise", "-1"],
+        &["trials", "--noise", "loud"],
+        &["trials", "--noise", "inf"],
+        &["trials", "--drag", "maybe"],
+        &["trials", "--n", "0"],
+        &["trials", "--object", "brick"],
+        &["trials", "--scenario", "/nonexistent/s.toml"],
+        &["trials", "--threads", "0"],
+        &["trials", "--latency", "-0.1"],
+        &["trials", "--tracking", "telepathy"],
+        &["trials", "--prediction", "oracle"],
+        &["trials", "--n", "2", "--trace", "/nonexistent/dir/t.jsonl"],
+        &["trial", "--seed", "1", "--policy", "psychic"],
+        &["trial", "--seed", "1", "--object", "brick"],
+    ];
+    for args in cases {
+        let o = batting(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("error:"), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    // Argument errors caught by the parser (unknown flag, missing value, conflicting
+    // options) also exit with 2.
+    for args in [
+        &["trials", "--bogus"][..],
+        &["trial"][..],
+        &["trials", "--object", "pingpong", "--scenario", "hexagon"][..],
+    ] {
+        let o = batting(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+    }
+}

@@ -1,0 +1,410 @@
+//! Tests of the simulated experiment as a whole (issue 3, item 9).
+
+use super::contact::{first_contact, proximity, Pose};
+use super::montecarlo::{run_trials_on, Summary};
+use super::outcome::Outcome;
+use super::tracking::{execute, Command, TrackingMode, TrackingSettings};
+use super::trial::{line_contact_point, run_trial, Experiment, TrialRecord};
+use super::world::{DragSetting, Flight};
+use super::{Policy, SimSettings};
+use crate::arm::ArmParams;
+use crate::impact::ImpactObject;
+use crate::math::Vec2;
+use crate::motion::SwingTiming;
+use crate::scenario::Scenario;
+
+fn experiment(name: &str, policy: Policy, noise: f64, drag: DragSetting) -> Experiment {
+    let mut s = SimSettings {
+        policy,
+        noise,
+        ..SimSettings::default()
+    };
+    s.world.drag = drag;
+    Experiment::new(&Scenario::builtin(name).unwrap(), s).unwrap()
+}
+
+/// The swing command of a trial's executed plan.
+fn command_of(exp: &Experiment, r: &TrialRecord) -> Option<(Command, f64)> {
+    let p = r.plan?;
+    let timing = SwingTiming {
+        tau: p.tau[0],
+        tau1: p.tau[1],
+        tau2: p.tau[2],
+        accelerations: [p.theta_dot[0] / p.tau[1], p.theta_dot[1] / p.tau[2]],
+        tau1_bounds: [0.0, 0.0],
+    };
+    Some((
+        Command {
+            start: p.motion_start_time,
+            initial: exp.problem.arm.initial_angles,
+            timing,
+        },
+        p.hit_time,
+    ))
+}
+
+/// Miss distances below this are "exact" (m): the issue's 1 mm.
+const EXACT_MISS: f64 = 1e-3;
+
+#[test]
+fn exact_world_and_perfect_knowledge_hit_the_target_for_every_point_contact_plan() {
+    // With no drag, no noise and the true state, the world is the planner's model: every plan
+    // with a point contact must reach the target (miss < 1 mm). The contact is found by the
+    // CCD from geometry alone, so this checks the CCD, the impact and the planner together.
+    for name in ["pingpong", "paper-ellipse", "hexagon"] {
+        let exp = experiment(name, Policy::Perfect, 0.0, DragSetting::Off);
+        let mut planned = 0;
+        let mut line_contacts = 0;
+        for i in 0..24 {
+            let (r, _) = run_trial(&exp, 11, i, false);
+            if r.plan.is_none() {
+                continue;
+            }
+            planned += 1;
+            let c = r.contact.expect("an exact plan touches the object");
+            // The contact happens at the planned time, to the CCD's resolution.
+            assert!(c.time_error.abs() < 1e-8, "{name} {i}: {c:?}");
+            if c.line_contact.is_some() {
+                // An edge planned flush on the bat is a line contact; its impulse acts where
+                // the two-point resolution puts it, not necessarily at the planned point
+                // (reported, not a failure of the simulation).
+                line_contacts += 1;
+                continue;
+            }
+            let miss = r.miss_distance.unwrap();
+            assert!(miss < EXACT_MISS, "{name} {i}: miss {miss} m, {r:?}");
+            assert!(c.point_error < 1e-6, "{name} {i}: {c:?}");
+            assert_eq!(r.outcome, Outcome::Success);
+        }
+        assert!(planned >= 12, "{name}: only {planned} plans");
+        if name != "hexagon" {
+            assert_eq!(line_contacts, 0, "{name}");
+        }
+    }
+}
+
+#[test]
+fn continuous_collision_detection_agrees_with_brute_force_time_stepping() {
+    // Trials with sensing and tracking errors three times the paper's: the CCD's first contact
+    // (or none) against a scan of the same motions at 10 µs for the first overlap.
+    let step = 1e-5;
+    let mut compared = 0;
+    let mut misses = 0;
+    for name in ["pingpong", "hexagon", "paper-ellipse"] {
+        let exp = experiment(name, Policy::Perfect, 3.0, DragSetting::FromBody);
+        let arm = &exp.problem.arm;
+        let shape = &exp.problem.object.shape;
+        for i in 0..10 {
+            let (r, _) = run_trial(&exp, 23, i, false);
+            let Some((planned, hit)) = command_of(&exp, &r) else {
+                continue;
+            };
+            // The planned swing, and ones started 100 ms early and 150 ms late (which often miss).
+            for delay in [0.0, -0.1, 0.15] {
+                let command = Command {
+                    start: planned.start + delay,
+                    ..planned
+                };
+                let flight = Flight::simulate(r.throw, 0.0, exp.drag, 9.8, 1e-3, -1.0, 3.0);
+                // Arm errors 3× the paper's in the error model: the bat misses some objects.
+                let ts = TrackingSettings {
+                    mode: TrackingMode::ErrorModel,
+                    ..TrackingSettings::default()
+                };
+                let mut rng = super::stream_rng(i, super::Stream::Arm);
+                let motion = execute(
+                    arm,
+                    9.8,
+                    command,
+                    hit + 0.1 + delay.max(0.0),
+                    &ts,
+                    3.0,
+                    &mut rng,
+                );
+                let pose_at = |t: f64| {
+                    let o = flight.state_at(t);
+                    Pose {
+                        theta: motion.state_at(t).0,
+                        object_position: o.position,
+                        object_angle: o.angle,
+                    }
+                };
+                let from = command.start - 0.05;
+                let to = hit + 0.1 + delay.max(0.0);
+                let bound = 30.0; // m/s, above any relative speed here
+                let ccd = first_contact(arm, shape, pose_at, from, to, bound, 0.0);
+                // Fine steps wherever the bodies are within 5 cm (farther apart, 1 ms steps cannot
+                // skip a contact: 30 m/s moves 3 cm in 1 ms).
+                let mut brute = None;
+                let mut t = from;
+                while t <= to {
+                    let p = proximity(arm, shape, &pose_at(t));
+                    if p.overlapping || p.distance <= 1e-9 {
+                        brute = Some(t);
+                        break;
+                    }
+                    t += if p.distance > 0.05 { 1e-3 } else { step };
+                }
+                match (ccd, brute) {
+                    (Some(c), Some(t)) => {
+                        // The scan finds the first overlapping sample: at most one step after.
+                        assert!(
+                            t >= c.time - 1e-9 && t <= c.time + step + 1e-9,
+                            "{name} {i}: ccd {} brute {t}",
+                            c.time
+                        );
+                        compared += 1;
+                    }
+                    (None, None) => misses += 1,
+                    (c, b) => panic!("{name} {i}: ccd {c:?}, brute force {b:?}"),
+                }
+            }
+        }
+    }
+    assert!(compared >= 10, "{compared} contacts compared");
+    assert!(misses >= 3, "{misses} misses compared");
+}
+
+#[test]
+fn results_are_identical_for_one_and_two_threads() {
+    let exp = experiment("pingpong", Policy::Paper, 1.0, DragSetting::FromBody);
+    let json = |threads: usize| -> Vec<String> {
+        run_trials_on(Some(threads), &exp, 5, 12, &|| {})
+            .unwrap()
+            .iter()
+            .map(|r| serde_json::to_string(r).unwrap())
+            .collect()
+    };
+    let one = json(1);
+    let two = json(2);
+    assert_eq!(one, two);
+    // And the summary (without the measured latency).
+    let records = run_trials_on(Some(2), &exp, 5, 12, &|| {}).unwrap();
+    let s = Summary::new(&records, "paper", 5);
+    assert_eq!(s.trials, 12);
+    assert_eq!(s.counts.iter().sum::<usize>(), 12);
+}
+
+#[test]
+fn policies_and_noise_levels_see_the_same_throws() {
+    let a = experiment("hexagon", Policy::Paper, 1.0, DragSetting::FromBody);
+    let b = experiment("hexagon", Policy::Perfect, 0.0, DragSetting::FromBody);
+    for i in 0..5 {
+        assert_eq!(
+            run_trial(&a, 9, i, false).0.throw,
+            run_trial(&b, 9, i, false).0.throw
+        );
+    }
+}
+
+#[test]
+fn paper_policy_plans_once_from_a_converged_estimate_with_the_latency_charged() {
+    let exp = experiment("pingpong", Policy::Paper, 1.0, DragSetting::FromBody);
+    let conv = exp.settings.ekf.convergence;
+    let mut checked = 0;
+    for i in 0..8 {
+        let (r, series) = run_trial(&exp, 3, i, true);
+        let series = series.unwrap();
+        let (Some(p), Some(e)) = (r.plan, r.estimate) else {
+            continue;
+        };
+        checked += 1;
+        assert_eq!(r.plans_made, 1, "paper plans once");
+        // Algorithm 1 line 3: the estimate had converged.
+        assert!(e.frames >= conv.min_frames);
+        assert!(e.std[0] <= conv.max_position_std && e.std[3] <= conv.max_velocity_std);
+        // The plan starts after the frame arrived, and the swing after τ_p more.
+        assert!(p.made_at >= e.time + exp.settings.camera.latency - 1e-12);
+        assert!(p.motion_start_time >= p.made_at + exp.settings.planning_latency - 1e-9);
+        // The executed plan is the one recorded, and no frame after the contact is kept.
+        let executed: Vec<_> = series.plans.iter().filter(|a| a.executed).collect();
+        assert_eq!(executed.len(), 1);
+        assert_eq!(executed[0].hit_time, Some(p.hit_time));
+        if let Some(c) = r.contact {
+            assert!(series.frames.iter().all(|f| f.time <= c.time));
+            assert!((series.truth.last().unwrap().t - c.time).abs() < 1e-12);
+        }
+    }
+    assert!(checked >= 4);
+}
+
+#[test]
+fn replan_executes_the_latest_plan_made_before_its_swing() {
+    let exp = experiment("pingpong", Policy::Replan, 1.0, DragSetting::FromBody);
+    let mut checked = 0;
+    for i in 0..6 {
+        let (r, series) = run_trial(&exp, 3, i, true);
+        let Some(p) = r.plan else { continue };
+        checked += 1;
+        let plans: Vec<_> = series
+            .unwrap()
+            .plans
+            .into_iter()
+            .filter(|a| a.status == "planned")
+            .collect();
+        assert!(plans.len() >= 2, "replanning makes several plans");
+        let last = plans.last().unwrap();
+        assert!(last.executed && last.hit_time == Some(p.hit_time));
+        // Every plan was made before the swing it replaced started, τ_p ahead.
+        for w in plans.windows(2) {
+            let start = w[0].motion_start_time.unwrap();
+            assert!(w[1].made_at + exp.settings.planning_latency <= start + 1e-12);
+        }
+    }
+    assert!(checked >= 3);
+}
+
+#[test]
+fn dynamics_errors_have_the_papers_sizes() {
+    // The calibration of TrackingSettings: 95th percentiles of the errors at the hit over the
+    // swings planned for ping-pong and hexagon throws, against the paper's bounds.
+    let mut commands = Vec::new();
+    for name in ["pingpong", "hexagon"] {
+        let exp = experiment(name, Policy::Perfect, 0.0, DragSetting::Off);
+        for i in 0..40 {
+            let (r, _) = run_trial(&exp, 5, i, false);
+            if let Some(c) = command_of(&exp, &r) {
+                commands.push(c);
+            }
+        }
+    }
+    assert!(commands.len() >= 40);
+    let arm = ArmParams::default();
+    let ts = TrackingSettings::default();
+    let mut rng = super::stream_rng(1, super::Stream::Arm);
+    let mut errors: [Vec<f64>; 4] = Default::default();
+    for (c, hit) in &commands {
+        let m = execute(&arm, 9.8, *c, hit + 0.01, &ts, 1.0, &mut rng);
+        let (q, w) = m.state_at(*hit);
+        let (qr, wr, _) = c.reference(*hit);
+        for j in 0..2 {
+            errors[j].push((q[j] - qr[j]).abs());
+            errors[2 + j].push((w[j] - wr[j]).abs());
+        }
+    }
+    let p95: Vec<f64> = errors
+        .iter_mut()
+        .map(|v| {
+            v.sort_by(|a, b| a.total_cmp(b));
+            v[(v.len() as f64 * 0.95) as usize]
+        })
+        .collect();
+    // Joint 2's angle and velocity and joint 1's velocity within 40 % of the paper's.
+    for (got, want) in [(p95[1], 0.016), (p95[2], 0.012), (p95[3], 0.065)] {
+        assert!((got / want - 1.0).abs() < 0.4, "{p95:?}");
+    }
+    // Joint 1's angle error is smaller than the paper's (see TrackingSettings::model_error).
+    assert!(p95[0] < 0.0026 && p95[0] > 0.0002, "{p95:?}");
+}
+
+#[test]
+fn line_contact_resolves_to_the_middle_when_symmetric_and_to_one_end_when_the_other_separates() {
+    // A bat at rest, an object translating onto it: the ends approach equally and the object's
+    // mobility is symmetric about its centre, so the impulses are equal at ends symmetric about
+    // the centre's projection.
+    let arm = ArmParams::default();
+    let theta = [0.0, 1.5];
+    let n = arm.face_normal(theta);
+    let (l1, l2) = arm.link_directions(theta);
+    let mid = l1 * arm.l1 + l2 * 0.5;
+    let object = ImpactObject {
+        mass: 0.086,
+        inertia: 1e-4,
+        position: mid + n * 0.03,
+        velocity: -n * 3.0,
+        angular_velocity: 0.0,
+    };
+    let ends = [mid - l2 * 0.02, mid + l2 * 0.02];
+    let p = line_contact_point(&arm, theta, [0.0, 0.0], &object, ends, n, 0.5);
+    // The arm's mobility differs along the bat, so the resultant is near, not at, the middle;
+    // with a far heavier arm (rigid wall) it is exactly the middle.
+    assert!((p - mid).norm() < 0.02);
+    let mut heavy = arm.clone();
+    heavy.m1 *= 1e6;
+    heavy.m2 *= 1e6;
+    heavy.mb *= 1e6;
+    heavy.sigma1 *= 1e6;
+    heavy.sigma2 *= 1e6;
+    heavy.sigmab *= 1e6;
+    let p = line_contact_point(&heavy, theta, [0.0, 0.0], &object, ends, n, 0.5);
+    assert!((p - mid).norm() < 1e-6, "{}", (p - mid).norm());
+    // Spinning so that one end recedes: only the approaching end acts.
+    let spinning = ImpactObject {
+        velocity: -n * 0.1,
+        angular_velocity: 40.0,
+        ..object
+    };
+    let p = line_contact_point(&heavy, theta, [0.0, 0.0], &spinning, ends, n, 0.5);
+    let v = |q: Vec2| n.dot(&spinning.point_velocity(q));
+    let approaching = if v(ends[0]) < v(ends[1]) {
+        ends[0]
+    } else {
+        ends[1]
+    };
+    assert!((p - approaching).norm() < 1e-12, "{p} vs {approaching}");
+}
+
+#[test]
+fn summary_json_has_the_issue_keys() {
+    let exp = experiment("hexagon", Policy::Perfect, 1.0, DragSetting::FromBody);
+    let records = run_trials_on(Some(1), &exp, 1, 6, &|| {}).unwrap();
+    let j = Summary::new(&records, "perfect", 1).to_json();
+    for key in [
+        "trials",
+        "policy",
+        "seed",
+        "outcomes",
+        "median_miss_m",
+        "plan_latency_us",
+    ] {
+        assert!(j.get(key).is_some(), "{key}");
+    }
+    for key in [
+        "missed_object",
+        "missed_target",
+        "close",
+        "success",
+        "no_plan",
+        "out_of_reach",
+    ] {
+        assert!(j["outcomes"][key].is_u64(), "{key}");
+    }
+    assert!(j["plan_latency_us"].get("median").is_some());
+    assert!(j["plan_latency_us"].get("p90").is_some());
+    assert_eq!(j["trials"], 6);
+}
+
+#[test]
+fn bad_settings_are_errors_not_panics() {
+    let scenario = Scenario::builtin("pingpong").unwrap();
+    let bad = [
+        SimSettings {
+            noise: -1.0,
+            ..SimSettings::default()
+        },
+        SimSettings {
+            noise: f64::NAN,
+            ..SimSettings::default()
+        },
+        SimSettings {
+            planning_latency: -0.1,
+            ..SimSettings::default()
+        },
+        SimSettings {
+            max_plan_attempts: 0,
+            ..SimSettings::default()
+        },
+    ];
+    for s in bad {
+        assert!(Experiment::new(&scenario, s).is_err());
+    }
+    let mut s = SimSettings::default();
+    s.throws.speed = [7.0, 6.0];
+    assert!(Experiment::new(&scenario, s).is_err());
+    let mut s = SimSettings::default();
+    s.tracking.step = 0.1;
+    assert!(Experiment::new(&scenario, s).is_err());
+    let mut s = SimSettings::default();
+    s.camera.frame_rate = 0.0;
+    assert!(Experiment::new(&scenario, s).is_err());
+}
