@@ -196,14 +196,15 @@ impl Scenario {
             let place = e
                 .span()
                 .map(|span| {
-                    format!(
-                        " line {}",
-                        text.as_bytes()[..span.start.min(text.len())]
-                            .iter()
-                            .filter(|&&b| b == b'\n')
-                            .count()
-                            + 1
-                    )
+                    let start = span.start.min(text.len());
+                    let line = text.as_bytes()[..start]
+                        .iter()
+                        .filter(|&&b| b == b'\n')
+                        .count()
+                        + 1;
+                    // Quote the offending line so that a wrong type names its key too.
+                    let source = text.lines().nth(line - 1).unwrap_or("").trim();
+                    format!(" line {line} (`{source}`)")
                 })
                 .unwrap_or_default();
             BattingError::Parse(one_line(&format!("TOML{place}: {}", e.message())))
