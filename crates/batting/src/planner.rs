@@ -516,22 +516,15 @@ impl RowRefiner<'_, '_> {
         Some(self.row[j.rem_euclid(n) as usize].0 + turns * period)
     }
 
-    fn value_at(&self, j: isize, key: Key) -> KeyValue {
+    /// Index of sample `j` in the row (wrapped for a closed patch), if any.
+    fn index(&self, j: isize) -> Option<usize> {
         let n = self.row.len() as isize;
         let index = if self.period.is_some() {
             j.rem_euclid(n)
         } else {
             j
         };
-        if !(0..n).contains(&index) {
-            return KeyValue::Absent;
-        }
-        classify(
-            self.row[index as usize]
-                .1
-                .iter()
-                .find(|c| (c.branch, c.root) == key),
-        )
+        (0..n).contains(&index).then_some(index as usize)
     }
 
     fn offer(c: Candidate, best: &mut Option<Candidate>) {
@@ -591,7 +584,13 @@ impl RowRefiner<'_, '_> {
 
     fn refine(&self, key: Key, best: &mut Option<Candidate>) {
         let n = self.row.len() as isize;
-        let values: Vec<KeyValue> = (0..n).map(|j| self.value_at(j, key)).collect();
+        // Classified once per sample: the margin costs a few µs.
+        let values: Vec<KeyValue> = self
+            .row
+            .iter()
+            .map(|(_, cs)| classify(cs.iter().find(|c| (c.branch, c.root) == key)))
+            .collect();
+        let value_at = |j: isize| self.index(j).map_or(KeyValue::Absent, |i| values[i]);
         let margin = |v: KeyValue| match v {
             KeyValue::Absent => ABSENT_MARGIN,
             KeyValue::Infeasible(m) => m,
@@ -599,7 +598,7 @@ impl RowRefiner<'_, '_> {
         };
         for j in 0..n {
             let here = values[j as usize];
-            let (left, right) = (self.value_at(j - 1, key), self.value_at(j + 1, key));
+            let (left, right) = (value_at(j - 1), value_at(j + 1));
             let (Some(s), s_left, s_right) = (self.param(j), self.param(j - 1), self.param(j + 1))
             else {
                 continue;
