@@ -7,6 +7,7 @@ mod input;
 mod plot;
 mod report;
 mod trials;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::io::Read;
@@ -43,6 +44,8 @@ enum Command {
     Trials(trials::TrialsArgs),
     /// Simulate one throw in full detail, time series included.
     Trial(trials::TrialArgs),
+    /// Write one trial as a self-contained HTML page that animates it (works offline).
+    View(view::ViewArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Measure warm planning latency per built-in scenario.
@@ -99,6 +102,7 @@ fn run(cli: Cli) -> Result<u8, batting::BattingError> {
         Command::Plot(args) => plot::run(args),
         Command::Trials(args) => trials::run_trials(args),
         Command::Trial(args) => trials::run_trial_detail(args),
+        Command::View(args) => view::run(args),
         Command::Scenarios => {
             for b in batting::scenario::BUILTINS.iter() {
                 println!("{:<14} {}", b.name, b.description);

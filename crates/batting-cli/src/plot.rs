@@ -9,11 +9,12 @@ use std::path::PathBuf;
 #[derive(Args)]
 pub struct PlotArgs {
     /// The figure: fig5 (feasible poses over the flight), fig6 (feasible states at the hit
-    /// time), fig7 (the whole batting in the plane).
+    /// time), fig7 (the whole batting in the plane), trials (where simulated throws went).
     kind: String,
-    /// A built-in scenario name (see `batting scenarios`) or a .toml/.json file.
-    #[arg(long, default_value = "paper-ellipse")]
-    scenario: String,
+    /// A built-in scenario name (see `batting scenarios`) or a .toml/.json file. Default
+    /// paper-ellipse (pingpong for trials).
+    #[arg(long)]
+    scenario: Option<String>,
     /// Output file. Default: KIND.svg (KIND.png with --format png).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -23,6 +24,8 @@ pub struct PlotArgs {
     /// fig5 only: the two hit times (s) drawn in panels (b) and (c), e.g. `0.36,0.46`.
     #[arg(long)]
     times: Option<String>,
+    #[command(flatten)]
+    trials: crate::view::TrialsPlotArgs,
 }
 
 /// Report a figure error on one line and return its exit code (3: no plan, 2: anything else).
@@ -97,7 +100,11 @@ pub fn run(args: PlotArgs) -> Result<u8, BattingError> {
             Err(e) => return fail(e),
         }
     }
-    let scenario = crate::input::load_scenario(&args.scenario)?;
+    if kind == FigureKind::Trials {
+        return crate::view::run_trials_plot(&args.trials, args.scenario.as_deref(), format, &out);
+    }
+    let scenario =
+        crate::input::load_scenario(args.scenario.as_deref().unwrap_or("paper-ellipse"))?;
     match batting_viz::write_plot(kind, &scenario, format, &settings, &out) {
         Ok(()) => {
             println!(

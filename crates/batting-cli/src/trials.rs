@@ -74,6 +74,10 @@ pub struct TrialsArgs {
     /// Worker threads (default: one per core). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Also draw the trials figure (closest approaches around the target, miss histogram) to
+    /// this .svg or .png file.
+    #[arg(long, value_parser = crate::view::plot_path)]
+    pub plot: Option<PathBuf>,
 }
 
 /// `batting trial`.
@@ -247,6 +251,9 @@ pub fn run_trials(args: TrialsArgs) -> Result<u8, BattingError> {
         ));
     } else {
         emit(&table(&exp, &summary, elapsed, threads));
+    }
+    if let Some(path) = &args.plot {
+        crate::view::write_trials_plot(&exp, &records, args.seed, path)?;
     }
     Ok(0)
 }

@@ -17,6 +17,8 @@ pub mod fig7;
 pub mod font;
 pub mod geometry;
 pub mod style;
+pub mod trials;
+pub mod view;
 
 use batting::scenario::Scenario;
 use batting::BattingError;
@@ -94,11 +96,18 @@ pub enum FigureKind {
     Fig6,
     /// Fig. 7: the whole batting in the plane.
     Fig7,
+    /// The simulated trials: closest approaches around the target and the miss histogram.
+    Trials,
 }
 
 impl FigureKind {
     /// All kinds, in order.
-    pub const ALL: [FigureKind; 3] = [FigureKind::Fig5, FigureKind::Fig6, FigureKind::Fig7];
+    pub const ALL: [FigureKind; 4] = [
+        FigureKind::Fig5,
+        FigureKind::Fig6,
+        FigureKind::Fig7,
+        FigureKind::Trials,
+    ];
 
     /// All names, comma separated.
     pub fn names() -> String {
@@ -111,6 +120,7 @@ impl FigureKind {
             FigureKind::Fig5 => "fig5",
             FigureKind::Fig6 => "fig6",
             FigureKind::Fig7 => "fig7",
+            FigureKind::Trials => "trials",
         }
     }
 }
@@ -195,6 +205,8 @@ pub struct PlotSettings {
     pub fig6: fig6::Fig6Settings,
     /// Fig. 7.
     pub fig7: fig7::Fig7Settings,
+    /// The trials figure (when it runs the trials itself).
+    pub trials: trials::TrialsSettings,
     /// Rendering.
     pub render: RenderSettings,
 }
@@ -336,6 +348,11 @@ pub fn plot(
         ),
         FigureKind::Fig7 => render(
             &fig7::Fig7::compute(scenario, &settings.fig7)?,
+            format,
+            &settings.render,
+        ),
+        FigureKind::Trials => render(
+            &trials::TrialsFigure::run(scenario, &settings.trials)?,
             format,
             &settings.render,
         ),
