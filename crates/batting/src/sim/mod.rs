@@ -59,8 +59,9 @@ pub enum Policy {
     /// plan's swing starts (a new plan must be ready, τ_p after its frame, before the current
     /// plan's swing begins), and execute the latest plan.
     Replan,
-    /// The true state with no sensing (no camera, no estimator, no camera latency), planned at
-    /// release: an upper bound.
+    /// The true state with no sensing (no camera, no estimator, no camera latency): Algorithm 1
+    /// from the release on, attempted at every frame instant until a plan is found, then
+    /// executed; an upper bound of `paper`.
     Perfect,
 }
 
@@ -133,7 +134,9 @@ pub struct SimSettings {
     /// Drag compensation of the aim (not in the paper; `--compensate-drag`): after each plan,
     /// the planned post-impact flight is flown with the world's drag law, and the planner is
     /// run again at the same hit time with its target moved by the predicted shortfall, this
-    /// many times ([`trial::compensate_drag`]). Default 0: the paper's planner, which aims a
+    /// many times ([`trial::compensate_drag`]). Under `replan`, a new plan whose aim could not
+    /// be compensated (dragged miss above [`trial::COMPENSATED_MISS`] and above the current
+    /// plan's) does not replace the current plan. Default 0: the paper's planner, which aims a
     /// drag-free flight.
     pub drag_compensation: usize,
 }

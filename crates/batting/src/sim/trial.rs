@@ -5,11 +5,43 @@
 //! field names below; every time is absolute (s from the release at `t = 0`), every position is
 //! in the world frame with J₁ at the origin (m), angles in rad, velocities in m/s and rad/s.
 //!
+//! **JSON** (stable; more keys may be added, none renamed). An `ObjectState` is
+//! `{ "position": [x, y], "angle": θ, "velocity": [vx, vy], "angular_velocity": ω }`; a
+//! vector is `[x, y]`; an absent item is `null`.
+//!
+//! A **trace line** ([`TrialRecord`]): `index`, `seed` (the trial's own), `outcome`
+//! (`missed_object`, `missed_target`, `close`, `success`, `no_plan`, `out_of_reach`), `throw`
+//! (ObjectState at `t = 0`), `closest_to_j1`, `estimate` ([`EstimateRecord`]: `time`,
+//! `available_at`, `frames`, `state`, `std` [6], `truth`, `position_error`, `velocity_error`),
+//! `plan` ([`PlanRecord`]: `made_at`, `hit_time`, `motion_start_time`, `tau` [τ, τ₁, τ₂],
+//! `theta`, `theta_dot`, `contact_point`, `contact_normal`, `bat_distance`,
+//! `predicted_object`, `true_object`, `prediction_error`, `planned_velocity_after`,
+//! `planned_miss`, `planned_miss_with_drag`, `energy`), `plan_attempts`, `plans_made`,
+//! `no_plan_reason`, `arm` ([`ArmRecord`]: `mode`, `theta_error`, `theta_dot_error`,
+//! `saturated_steps`), `contact` ([`ContactRecord`]: `time`, `point`, `line_contact`,
+//! `normal`, `bat_distance`, `feature`, `time_error`, `point_error`), `impact`
+//! ([`ImpactRecord`]: `theta`, `theta_dot_before`, `theta_dot_after`, `object_before`,
+//! `object_after`, `impulse`, `normal_velocity` [before, after], `batting_velocity`),
+//! `miss_distance`, `arrival_time`.
+//!
+//! **`batting trial --json`** ([`detail_json`]): `scenario`, `policy`, `noise`, `seed`,
+//! `index`, `settings`, `scene` ([`Experiment::scene_json`]: target, gravity, restitution, arm
+//! lengths and ranges, object geometry in its body frame, drag, reach, floor, camera), `trial`
+//! (the trace line above), `series` ([`Series`], every `step` = [`SERIES_STEP`] s unless
+//! said): `truth` (`{t, position, angle, velocity, angular_velocity}` from 0 to the contact,
+//! or the whole flight), `frames` (`{time, seen, available_at, pixel, angle, true_pixel}`,
+//! every camera frame up to the contact), `estimates` (`{time, available_at, converged,
+//! state, std}` after each frame once the filter is initialised), `plans` (`{made_at, status,
+//! reason, hit_time, motion_start_time, theta, theta_dot, contact_point, executed}` per
+//! attempt), `arm` (`{t, theta_ref, theta_dot_ref, theta, theta_dot, torque, bat: [P₀, P₁]}`
+//! from 0 to the end of the contact search), `post_impact` (like `truth`, from the contact
+//! to the end of the flight); and `measured` (`plan_wall_us`, not reproducible).
+//!
 //! **Timing of a plan.** A plan is computed at `now`, the arrival time of the frame that
 //! triggered it (its capture time plus the camera latency), from the estimate at that frame's
 //! capture time; its swing may start no earlier than `now + τ_p` (the planner enforces
-//! `τ ≤ t_hit − now − τ_p`, eq. (30)). Under `perfect` it is computed at the release, `now = 0`,
-//! from the true state.
+//! `τ ≤ t_hit − now − τ_p`, eq. (30)). Under `perfect` it is computed from the true state at
+//! the frame instants from the release on (`now = k / frame_rate`), until one succeeds.
 
 use super::contact::{bat_speed_bound, first_contact, object_speed_bound, BatFeature, Pose};
 use super::outcome::{classify, Happening, Outcome};
@@ -523,6 +555,10 @@ fn dragged_arrival(exp: &Experiment, plan: &Plan) -> (Vec2, f64) {
     (f.state_at(t).position, d)
 }
 
+/// A plan whose post-impact flight under drag passes this close to the target (m) counts as
+/// compensated: a tenth of Table II's success radius.
+pub const COMPENSATED_MISS: f64 = 0.01;
+
 /// Drag compensation of a plan's aim ([`SimSettings::drag_compensation`] iterations): the
 /// planned post-impact flight is flown with drag; its closest point `c` to the target `d`
 /// moves the aim `a ← a + (d − c)`, and the planner runs again at the same hit time, from the
@@ -558,14 +594,15 @@ pub fn compensate_drag(exp: &Experiment, plan: Box<Plan>, now: f64) -> Box<Plan>
     best
 }
 
-/// One planning attempt at `now` from `predict`, recorded in `rec` (and `series`).
+/// One planning attempt at `now` from `predict`, recorded in `rec` (and `series`): the plan,
+/// or the number of hit times at which the prediction was in reach.
 fn attempt(
     exp: &Experiment,
     rec: &mut TrialRecord,
     series: &mut Option<Series>,
     now: f64,
     predict: &mut dyn FnMut(f64) -> ObjectState,
-) -> Option<Box<Plan>> {
+) -> Result<Box<Plan>, usize> {
     let problem = &exp.problem;
     rec.plan_attempts += 1;
     let clock = Instant::now();
@@ -594,7 +631,7 @@ fn attempt(
                 contact_point: Some(p.contact_point),
                 executed: false,
             };
-            (Some(p), a)
+            (Ok(p), a)
         }
         PlanOutcome::Infeasible(inf) => {
             let a = PlanAttempt {
@@ -609,7 +646,7 @@ fn attempt(
                 executed: false,
             };
             rec.no_plan_reason = Some(inf.summary);
-            (None, a)
+            (Err(inf.hit_times_in_reach), a)
         }
     };
     if let Some(sr) = series.as_mut() {
@@ -681,14 +718,27 @@ pub fn run_trial(
     let mut reason: Option<String> = None;
     match s.policy {
         Policy::Perfect => {
-            let plan = attempt(exp, &mut rec, &mut series, 0.0, &mut |h: f64| {
-                flight.state_at(h)
-            });
-            executed = plan.map(|plan| Executed {
-                plan,
-                made_at: 0.0,
-                estimate: None,
-            });
+            // Algorithm 1 with the true state: an attempt at every frame instant from the
+            // release (no convergence to wait for, no camera latency), until one succeeds.
+            for now in exp.camera.frame_times(0.0, flight.end_time()) {
+                if rec.plan_attempts >= s.max_plan_attempts {
+                    break;
+                }
+                match attempt(exp, &mut rec, &mut series, now, &mut |h: f64| {
+                    flight.state_at(h)
+                }) {
+                    Ok(plan) => {
+                        executed = Some(Executed {
+                            plan,
+                            made_at: now,
+                            estimate: None,
+                        });
+                        break;
+                    }
+                    Err(0) => break,
+                    Err(_) => {}
+                }
+            }
         }
         Policy::Paper | Policy::Replan => {
             let mut cam_rng = stream_rng(seed, Stream::Camera);
@@ -759,7 +809,16 @@ pub fn run_trial(
                     };
                     let plan = attempt(exp, &mut rec, &mut series, now, &mut |h| prop.at(h));
                     match plan {
-                        Some(plan) => {
+                        // With drag compensation, a replan whose aim could not be compensated
+                        // does not replace a better-aimed current plan.
+                        Ok(plan)
+                            if s.drag_compensation > 0
+                                && executed.as_ref().is_some_and(|e| {
+                                    let new = dragged_arrival(exp, &plan).1;
+                                    new > COMPENSATED_MISS && new > dragged_arrival(exp, &e.plan).1
+                                }) => {}
+                        Ok(plan) => {
+                            let truth = flight.state_at(t_est);
                             let err_p = (state.position - truth.position).norm();
                             let err_v = (state.velocity - truth.velocity).norm();
                             executed = Some(Executed {
@@ -777,17 +836,9 @@ pub fn run_trial(
                                 }),
                             });
                         }
-                        None => {
-                            // The estimate says the object will never be in reach: later
-                            // estimates of the same flight will not differ enough to matter.
-                            if rec
-                                .no_plan_reason
-                                .as_deref()
-                                .is_some_and(|r| r.contains("never comes within"))
-                            {
-                                give_up = true;
-                            }
-                        }
+                        // The estimate says the object will never be in reach: later estimates
+                        // of the same flight will not differ enough to matter.
+                        Err(in_reach) => give_up |= in_reach == 0,
                     }
                 }
                 if !detail {
@@ -844,8 +895,13 @@ pub fn run_trial(
         energy: plan.energy,
     });
     if let Some(sr) = series.as_mut() {
-        // The executed plan is the last one made.
-        if let Some(a) = sr.plans.iter_mut().rev().find(|a| a.status == "planned") {
+        // The executed plan: the one made at `made_at`.
+        if let Some(a) = sr
+            .plans
+            .iter_mut()
+            .rev()
+            .find(|a| a.status == "planned" && a.made_at == exec.made_at)
+        {
             a.executed = true;
         }
     }
