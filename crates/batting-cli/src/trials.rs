@@ -52,6 +52,10 @@ pub struct CommonArgs {
     /// the paper, whose planner aims a drag-free flight).
     #[arg(long)]
     pub compensate_drag: bool,
+    /// Also plan contacts inside polygon edges (the bat flush with an edge; off by default,
+    /// since such line contacts rarely strike where planned).
+    #[arg(long)]
+    pub edge_contacts: bool,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -137,6 +141,7 @@ fn experiment(c: &CommonArgs) -> Result<Experiment, BattingError> {
         noise: parse_noise(&c.noise)?,
         planning_latency: c.latency,
         drag_compensation: if c.compensate_drag { 3 } else { 0 },
+        edge_contacts: c.edge_contacts,
         ..SimSettings::default()
     };
     s.world.drag = match c.drag.as_str() {

@@ -56,6 +56,11 @@ pub struct PlannerSettings {
     pub refine_tolerance: f64,
     /// How far past the planning time hit times are scanned at most (s). Default 3.
     pub scan_horizon: f64,
+    /// Whether contacts inside polygon edges are planned (the bat flush with the edge).
+    /// Default true. Such a contact is a line contact: with any relative rotation of bat and
+    /// object one end vertex strikes first, so a simulated or real batting rarely realises
+    /// the planned point (see `sim`); false plans on vertices only, as the paper's experiment did.
+    pub edge_contacts: bool,
 }
 
 impl Default for PlannerSettings {
@@ -72,6 +77,7 @@ impl Default for PlannerSettings {
             min_feasible_states: 1,
             refine_tolerance: 1e-9,
             scan_horizon: 3.0,
+            edge_contacts: true,
         }
     }
 }
@@ -250,6 +256,11 @@ impl<'a> HitTime<'a> {
         }
     }
 
+    /// Whether a patch takes part in planning ([`PlannerSettings::edge_contacts`]).
+    pub fn uses_patch(&self, patch: &Patch) -> bool {
+        self.problem.settings.edge_contacts || !matches!(patch, Patch::Edge { .. })
+    }
+
     /// World contact point and normal for a boundary parameter.
     pub fn contact(&self, patch: &Patch, s: f64) -> (Vec2, Vec2) {
         let b = patch.eval(s);
@@ -395,6 +406,10 @@ impl<'a> HitTime<'a> {
         let mut all = Vec::with_capacity(patches.len());
         for (i, patch) in patches.iter().enumerate() {
             let mut row = Vec::new();
+            if !self.uses_patch(patch) {
+                all.push(row);
+                continue;
+            }
             for s in patch.samples(&density) {
                 let (stages, cands) = self.evaluate(i, s);
                 for st in stages {
@@ -431,6 +446,9 @@ impl<'a> HitTime<'a> {
         let mut counts = StageCounts::default();
         let mut best: Option<Candidate> = None;
         for (pi, patch) in patches.iter().enumerate() {
+            if !self.uses_patch(patch) {
+                continue;
+            }
             let (lo, hi, periodic) = patch.parameter_range();
             let mut row: SampledPatch = patch
                 .samples(&density)
@@ -778,6 +796,12 @@ pub struct Plan {
     pub bat_distance: f64,
     /// Striking face.
     pub face: Face,
+    /// Index of the boundary patch of the contact.
+    pub contact_patch: usize,
+    /// Contact parameter on that patch (rad for arcs and vertex normals, edge fraction for edges).
+    pub contact_parameter: f64,
+    /// Kind of the contact: `smooth` (ellipse, circle), `vertex` or `edge` (the bat flush).
+    pub contact_kind: &'static str,
     /// The impact computed from the planned state with the planning impact model.
     pub impact: ImpactOutcome,
     /// Absolute time of the centre of mass's closest approach to the target (s).
@@ -967,6 +991,13 @@ impl Problem {
             contact_normal: c.normal,
             bat_distance: c.pose.bat_distance,
             face: c.pose.face,
+            contact_patch: c.patch,
+            contact_parameter: c.parameter,
+            contact_kind: match self.object.shape.as_shape().patches().get(c.patch) {
+                Some(Patch::Edge { .. }) => "edge",
+                Some(Patch::Vertex { .. }) => "vertex",
+                _ => "smooth",
+            },
             impact,
             arrival_time: ctx.hit_time + approach.elapsed,
             miss_distance: approach.distance,
@@ -1011,6 +1042,9 @@ impl Plan {
                 "normal": v2(self.contact_normal),
                 "bat_distance": self.bat_distance,
                 "face": self.face.sign() as i32,
+                "kind": self.contact_kind,
+                "patch": self.contact_patch,
+                "parameter": self.contact_parameter,
             },
             "impulse": i.normal.impulse,
             "compression_impulse": i.normal.compression_impulse,

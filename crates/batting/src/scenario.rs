@@ -118,6 +118,7 @@ pub struct PlannerSpec {
     pub min_feasible_states: Option<usize>,
     pub refine_tolerance: Option<f64>,
     pub scan_horizon: Option<f64>,
+    pub edge_contacts: Option<bool>,
 }
 
 /// A validated scenario.
@@ -333,6 +334,7 @@ fn settings_from_spec(s: &PlannerSpec, throw_time: f64) -> Result<PlannerSetting
             "planner.refine_tolerance",
             s.refine_tolerance.unwrap_or(d.refine_tolerance),
         )?,
+        edge_contacts: s.edge_contacts.unwrap_or(d.edge_contacts),
         scan_horizon: positive(
             "planner.scan_horizon",
             s.scan_horizon.unwrap_or(d.scan_horizon),

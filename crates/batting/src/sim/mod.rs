@@ -139,6 +139,12 @@ pub struct SimSettings {
     /// plan's) does not replace the current plan. Default 0: the paper's planner, which aims a
     /// drag-free flight.
     pub drag_compensation: usize,
+    /// Plan contacts inside polygon edges too (`--edge-contacts`). Default false: a flush
+    /// edge is a line contact whose first point of impact is an end vertex, set by the relative
+    /// rotation, so an edge plan's assumed impulse point is rarely the real one (in the exact
+    /// world 38 of 133 hexagon edge plans missed by over 1 mm; with noise they almost always
+    /// miss). The paper's experiment batted the hexagon at its vertices.
+    pub edge_contacts: bool,
 }
 
 impl Default for SimSettings {
@@ -157,6 +163,7 @@ impl Default for SimSettings {
             max_plan_attempts: 150,
             follow_through: 0.1,
             drag_compensation: 0,
+            edge_contacts: false,
         }
     }
 }

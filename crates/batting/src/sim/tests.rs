@@ -55,7 +55,8 @@ fn exact_world_and_perfect_knowledge_hit_the_target_for_every_point_contact_plan
         let exp = experiment(name, Policy::Perfect, 0.0, DragSetting::Off);
         let mut planned = 0;
         let mut line_contacts = 0;
-        for i in 0..24 {
+        // Vertex-only contacts (the default) plan about half of the hexagon throws.
+        for i in 0..36 {
             let (r, _) = run_trial(&exp, 11, i, false);
             if r.plan.is_none() {
                 continue;

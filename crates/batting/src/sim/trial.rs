@@ -101,6 +101,7 @@ impl Experiment {
         settings.validate()?;
         let mut problem = scenario.problem.clone();
         problem.settings.planning_latency = settings.planning_latency;
+        problem.settings.edge_contacts = settings.edge_contacts;
         problem.settings.hit_time = None;
         let drag = settings.world.drag_for(&problem.object);
         let body_drag = drag_for_body(&problem.object);
