@@ -19,7 +19,9 @@ use batting::flight::ObjectState;
 use batting::math::Vec2;
 use batting::scenario::Scenario;
 use batting::sim::montecarlo::run_trials;
-use batting::sim::outcome::{median, quantile, Outcome, CLOSE_DISTANCE, SUCCESS_DISTANCE};
+use batting::sim::outcome::{
+    classify, median, quantile, Happening, Outcome, CLOSE_DISTANCE, SUCCESS_DISTANCE,
+};
 use batting::sim::trial::{Experiment, TrialRecord};
 use batting::sim::world::Flight;
 use batting::sim::{Policy, SimSettings};
@@ -28,9 +30,11 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// The recomputed miss distance must agree with the recorded one to this (m). The flight is
-/// recomputed with the same deterministic integrator and JSON keeps every f64 exactly, so the
-/// two agree to rounding; 1 µm is far below anything drawn and far above rounding, while a
-/// trace from another scenario or drag setting misses by centimetres or more.
+/// recomputed with the same deterministic integrator from the recorded state, which a trace
+/// holds to the last bit or so (serde_json's default float parser is not always correctly
+/// rounded); that moves the closest approach by nanometres. 1 µm is far below anything drawn
+/// and far above that, while a trace from another scenario or drag setting misses by
+/// centimetres or more.
 pub const MISS_AGREEMENT: f64 = 1e-6;
 
 /// Settings of the figure when it runs the trials itself. Defaults are documented per field.
@@ -227,7 +231,24 @@ impl PolicyTrials {
         if let Some(i) = Outcome::ALL.iter().position(|o| *o == outcome) {
             self.counts[i] += 1;
         }
+        let is_batted = matches!(
+            outcome,
+            Outcome::Success | Outcome::Close | Outcome::MissedTarget
+        );
+        if is_batted != batted.is_some() {
+            return Err(VizError::Settings(format!(
+                "{what}: outcome `{}` {} a miss distance",
+                outcome.key(),
+                if is_batted { "without" } else { "with" }
+            )));
+        }
         if let Some((t_contact, after, arrival, miss)) = batted {
+            if classify(Happening::Batted(miss)) != outcome {
+                return Err(VizError::Settings(format!(
+                    "{what}: outcome `{}` disagrees with the miss distance {miss} m",
+                    outcome.key()
+                )));
+            }
             let point = closest_approach_point(exp, t_contact, &after, arrival);
             let target = exp.problem.target;
             let recomputed = (point - target).norm();
@@ -313,6 +334,8 @@ pub struct TrialsFigure {
     pub bin_width: f64,
 }
 
+/// Where the circles are labelled: the polar angle on the circle (rad), lower right.
+const LABEL_ANGLE: f64 = -0.6;
 /// Smallest half-width of the closest-approach panels (m): the 0.3 m circle with room.
 const MIN_VIEW_RADIUS: f64 = 0.4;
 /// Largest half-width of the closest-approach panels (m): beyond, points are drawn at the edge.
@@ -554,6 +577,7 @@ impl TrialsFigure {
         };
         let mut ax = draw::axes(&area, bounds, &spec, style)?;
         let shown = ax.bounds;
+        let mut labels = Vec::new();
         // The Table II circles, labelled on their upper right.
         for (radius, label) in [(SUCCESS_DISTANCE, "0.1 m"), (CLOSE_DISTANCE, "0.3 m")] {
             let ring: Vec<(f64, f64)> = (0..=128)
@@ -563,15 +587,20 @@ impl TrialsFigure {
                 })
                 .collect();
             ax.dashed(&ring, s.stroke(style::INK, 1.6), 8.0, 5.0)?;
-            let a = std::f64::consts::FRAC_PI_4;
+            // Lower right: the throws that fall short (drag) gather lower left.
+            let at = (
+                t.0 + radius * LABEL_ANGLE.cos(),
+                t.1 + radius * LABEL_ANGLE.sin(),
+            );
             ax.text(
                 label,
-                (t.0 + radius * a.cos(), t.1 + radius * a.sin()),
-                (4.0, -4.0),
-                Pos::new(HPos::Left, VPos::Bottom),
+                at,
+                (5.0, 3.0),
+                Pos::new(HPos::Left, VPos::Top),
                 LEGEND_FONT,
                 style::INK,
             )?;
+            labels.push(at);
         }
         // The throws, the worse outcomes on top; those beyond the view at its edge, hollow.
         let mut beyond = 0;
@@ -614,7 +643,13 @@ impl TrialsFigure {
                 format!("beyond the view, at its edge: {beyond}"),
             ));
         }
-        let pts: Vec<(f64, f64)> = run.approaches.iter().map(|a| xy(a.point)).collect();
+        let mut pts: Vec<(f64, f64)> = run
+            .approaches
+            .iter()
+            .map(|a| clamp_to_box(t, xy(a.point), &shown))
+            .collect();
+        pts.extend(labels);
+        pts.push(t);
         ax.legend_avoiding(&entries, &pts)
     }
 
@@ -731,6 +766,9 @@ fn clamp_to_box(c: (f64, f64), p: (f64, f64), b: &Bounds) -> (f64, f64) {
     } else if dy < 0.0 {
         s = s.min((b.y0 - c.1) / dy);
     }
+    if s >= 1.0 {
+        return p; // inside
+    }
     let s = s.max(0.0) * 0.985; // just inside, so the marker is drawn
     (c.0 + s * dx, c.1 + s * dy)
 }
@@ -750,5 +788,6 @@ mod tests {
         let e = clamp_to_box((0.0, 0.0), (4.0, 2.0), &b);
         assert!((e.0 - 0.985).abs() < 1e-12 && (e.1 - 0.4925).abs() < 1e-12);
         assert!(b.contains(e));
+        assert_eq!(clamp_to_box((0.0, 0.0), (0.5, -0.2), &b), (0.5, -0.2));
     }
 }
