@@ -15,11 +15,9 @@
 //! Each phase is linear in `p_n`, so the trace is exact: no integration step.
 
 use crate::arm::ArmParams;
-use crate::impact::{
-    arm_mobility, inverse_mass_matrix, object_mobility, ImpactModel, ImpactObject,
-};
+use crate::impact::{arm_contact, inverse_mass_matrix, ImpactModel, ImpactObject};
 use crate::math::{cross, perp, Vec2};
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Matrix2;
 
 /// How the contact ended the impact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -209,10 +207,8 @@ pub fn arm_impact_with_friction(
     friction: f64,
 ) -> Option<FrictionalOutcome> {
     let r_o = p - object.position;
-    let w = object_mobility(object.mass, object.inertia, r_o)
-        + arm_mobility(arm, theta, p, ImpactModel::Rigid);
+    let (w, v_b) = arm_contact(arm, theta, theta_dot, object, p, ImpactModel::Rigid);
     let j = arm.contact_jacobian(theta, p);
-    let v_b = j * Vector2::new(theta_dot[0], theta_dot[1]);
     let f = frictional_impulse(&w, n, object.point_velocity(p) - v_b, restitution, friction)?;
     let d = -(inverse_mass_matrix(arm, theta) * j.transpose() * f.impulse);
     Some(FrictionalOutcome {

@@ -260,6 +260,39 @@ fn object_after(object: &ImpactObject, p: Vec2, n: Vec2, impulse: f64) -> (Vec2,
     )
 }
 
+/// `W = W_object + W_arm` and the batting velocity `v_b⁻ = J θ̇` (eq. (24)) of an arm-held
+/// bat at world point `p` (1/kg, m/s).
+pub fn arm_contact(
+    arm: &ArmParams,
+    theta: [f64; 2],
+    theta_dot: [f64; 2],
+    object: &ImpactObject,
+    p: Vec2,
+    model: ImpactModel,
+) -> (Matrix2<f64>, Vec2) {
+    let w = object_mobility(object.mass, object.inertia, p - object.position)
+        + arm_mobility(arm, theta, p, model);
+    let batting_velocity =
+        arm.contact_jacobian(theta, p) * Vector2::new(theta_dot[0], theta_dot[1]);
+    (w, batting_velocity)
+}
+
+/// The normal impulse for mobility `w` and batting velocity `v_b`, and the object's velocity
+/// and angular velocity after it (eqs. (1), (5)-(8)).
+fn resolve(
+    object: &ImpactObject,
+    p: Vec2,
+    n: Vec2,
+    w: &Matrix2<f64>,
+    batting_velocity: Vec2,
+    restitution: f64,
+) -> (NormalImpulse, Vec2, f64) {
+    let vn = n.dot(&(object.point_velocity(p) - batting_velocity));
+    let normal = normal_impulse(n.dot(&(w * n)), vn, restitution);
+    let (v, omega) = object_after(object, p, n, normal.impulse);
+    (normal, v, omega)
+}
+
 /// Impact of an arm-held bat (model `Rigid` or `Paper`) at world point `p` with unit normal `n`.
 #[allow(clippy::too_many_arguments)]
 pub fn arm_impact(
@@ -272,13 +305,8 @@ pub fn arm_impact(
     restitution: f64,
     model: ImpactModel,
 ) -> ImpactOutcome {
-    let w = object_mobility(object.mass, object.inertia, p - object.position)
-        + arm_mobility(arm, theta, p, model);
-    let j = arm.contact_jacobian(theta, p);
-    let batting_velocity = j * Vector2::new(theta_dot[0], theta_dot[1]); // eq. (24)
-    let vn = n.dot(&(object.point_velocity(p) - batting_velocity));
-    let normal = normal_impulse(n.dot(&(w * n)), vn, restitution);
-    let (v, omega) = object_after(object, p, n, normal.impulse);
+    let (w, batting_velocity) = arm_contact(arm, theta, theta_dot, object, p, model);
+    let (normal, v, omega) = resolve(object, p, n, &w, batting_velocity, restitution);
     let d = arm_velocity_change(arm, theta, p, n, normal.impulse, model);
     ImpactOutcome {
         mobility: w,
@@ -303,11 +331,7 @@ pub fn free_bat_impact(
     let w = object_mobility(object.mass, object.inertia, p - object.position)
         + free_bat_mobility(bat.mass, bat.inertia, r_b);
     let batting_velocity = bat.velocity + perp(r_b) * bat.angular_velocity; // eq. (2)
-    let vn = n.dot(&(object.point_velocity(p) - batting_velocity));
-    let normal = normal_impulse(n.dot(&(w * n)), vn, restitution);
-    let (v, omega) = object_after(object, p, n, normal.impulse);
-    let bat_v = bat.velocity - n * (normal.impulse / bat.mass);
-    let bat_w = bat.angular_velocity - cross(r_b, n) * normal.impulse / bat.inertia;
+    let (normal, v, omega) = resolve(object, p, n, &w, batting_velocity, restitution);
     ImpactOutcome {
         mobility: w,
         normal,
@@ -315,7 +339,10 @@ pub fn free_bat_impact(
         object_velocity: v,
         object_angular_velocity: omega,
         arm_theta_dot: None,
-        bat_after: Some((bat_v, bat_w)),
+        bat_after: Some((
+            bat.velocity - n * (normal.impulse / bat.mass),
+            bat.angular_velocity - cross(r_b, n) * normal.impulse / bat.inertia,
+        )),
     }
 }
 

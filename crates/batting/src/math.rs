@@ -146,7 +146,12 @@ pub fn golden_section_min(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64,
     let mut c = b - ratio * (b - a);
     let mut d = a + ratio * (b - a);
     let (mut fc, mut fd) = (f(c), f(d));
-    while (b - a).abs() > tol {
+    // 200 iterations shrink any bracket by 0.618²⁰⁰ ≈ 1e-42: a guard against a `tol` below
+    // the bracket's rounding, never reached otherwise.
+    for _ in 0..200 {
+        if (b - a).abs() <= tol {
+            break;
+        }
         if fc <= fd {
             b = d;
             d = c;

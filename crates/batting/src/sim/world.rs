@@ -267,7 +267,7 @@ impl Flight {
         let lo = (t_best - self.step).max(self.start_time);
         let hi = (t_best + self.step).min(self.end_time());
         let f = |t: f64| (self.state_at(t).position - point).norm();
-        let t = golden_minimum(f, lo, hi, 1e-12);
+        let t = crate::math::golden_section_min(f, lo, hi, 1e-12);
         let d = f(t);
         let d_best = (self.states[best].position - point).norm();
         if d <= d_best {
@@ -284,36 +284,6 @@ impl Flight {
             .iter()
             .map(|s| s.position.norm())
             .fold(f64::INFINITY, f64::min)
-    }
-}
-
-/// Golden-section search for the minimum of a unimodal `f` on `[a, b]` to width `tol` (s).
-pub(crate) fn golden_minimum(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
-    let r = (5f64.sqrt() - 1.0) / 2.0;
-    let mut c = b - r * (b - a);
-    let mut d = a + r * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    let mut iterations = 0;
-    while (b - a) > tol && iterations < 200 {
-        iterations += 1;
-        if fc <= fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - r * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + r * (b - a);
-            fd = f(d);
-        }
-    }
-    if fc <= fd {
-        c
-    } else {
-        d
     }
 }
 
