@@ -38,7 +38,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Draw the paper's Fig. 5, 6 or 7 for a scenario as SVG or PNG.
+    /// Draw the paper's Fig. 5, 6 or 7 for a scenario, or the trials figure, as SVG or PNG.
     Plot(plot::PlotArgs),
     /// Simulate the experiment (Sec. V) over many throws: Table II by Monte Carlo.
     Trials(trials::TrialsArgs),
