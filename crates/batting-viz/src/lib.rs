@@ -2,10 +2,10 @@
 //! PNG, drawn with plotters and the bundled DejaVu Sans so that every machine draws the same
 //! picture.
 //!
-//! One module per figure: [`fig5`], [`fig6`], [`fig7`], [`trials`] (where simulated throws went),
-//! and [`view`], the offline HTML viewer of one trial. Each figure module has a data type with a `compute` constructor (pure,
-//! testable: every number drawn comes from the `batting` library) that implements [`Figure`]
-//! (drawing). [`plot`] computes and renders one [`FigureKind`]; [`render`] renders any
+//! One module per figure: [`fig5`], [`fig6`], [`fig7`], [`trials`] (where simulated throws
+//! went), and [`view`], the offline HTML viewer of one trial. Each figure module has a data type
+//! with a `compute` constructor (pure, testable: every number drawn comes from the `batting`
+//! library) that implements [`Figure`] (drawing). [`plot`] computes and renders one [`FigureKind`]; [`render`] renders any
 //! [`Figure`] to bytes; [`write_plot`] writes a file.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
