@@ -24,8 +24,21 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[idx.min(sorted.len() - 1)]
 }
 
-/// Run and print.
-pub fn run(json: bool, runs: usize) {
+/// Throughput of the simulated experiment: `n` ping-pong trials under policy `paper` at the
+/// paper's noise, on all cores (trials/s, seconds, threads).
+fn trials_throughput(n: u64) -> Option<(f64, f64, usize)> {
+    let scenario = Scenario::builtin("pingpong").ok()?;
+    let exp = batting::sim::trial::Experiment::new(&scenario, batting::sim::SimSettings::default())
+        .ok()?;
+    let t = Instant::now();
+    let records = batting::sim::montecarlo::run_trials(&exp, 1, n, &|| {});
+    let secs = t.elapsed().as_secs_f64();
+    std::hint::black_box(records);
+    Some((n as f64 / secs, secs, rayon::current_num_threads()))
+}
+
+/// Run and print; `trials` ping-pong trials are timed too (0 skips them).
+pub fn run(json: bool, runs: usize, trials: u64) {
     let mut rows = Vec::new();
     for b in BUILTINS.iter() {
         let Ok(scenario) = Scenario::builtin(b.name) else {
@@ -48,6 +61,11 @@ pub fn run(json: bool, runs: usize) {
         ));
     }
     let cpu = cpu_model();
+    let throughput = if trials > 0 {
+        trials_throughput(trials)
+    } else {
+        None
+    };
     if json {
         let j = serde_json::json!({
             "cpu": cpu,
@@ -55,6 +73,10 @@ pub fn run(json: bool, runs: usize) {
             "scenarios": rows.iter().map(|(n, m, p, r)| serde_json::json!({
                 "name": n, "median_us": m, "p90_us": p, "runs": r
             })).collect::<Vec<_>>(),
+            "trials": throughput.map(|(rate, secs, threads)| serde_json::json!({
+                "object": "pingpong", "policy": "paper", "n": trials,
+                "seconds": secs, "trials_per_s": rate, "threads": threads,
+            })),
         });
         println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
     } else {
@@ -65,6 +87,11 @@ pub fn run(json: bool, runs: usize) {
         );
         for (n, m, p, r) in rows {
             println!("{n:<14} {m:>12.1} {p:>12.1} {r:>6}");
+        }
+        if let Some((rate, secs, threads)) = throughput {
+            println!(
+                "trials: {trials} ping-pong trials, policy paper, paper noise: {secs:.2} s on {threads} threads ({rate:.0} trials/s)"
+            );
         }
     }
 }

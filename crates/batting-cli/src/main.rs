@@ -56,6 +56,9 @@ enum Command {
         /// Runs per scenario.
         #[arg(long, default_value_t = 200)]
         runs: usize,
+        /// Ping-pong trials (policy paper) to time as well; 0 skips them.
+        #[arg(long, default_value_t = 1000)]
+        trials: u64,
     },
 }
 
@@ -109,8 +112,8 @@ fn run(cli: Cli) -> Result<u8, batting::BattingError> {
             }
             Ok(0)
         }
-        Command::Bench { json, runs } => {
-            bench::run(json, runs.max(1));
+        Command::Bench { json, runs, trials } => {
+            bench::run(json, runs.max(1), trials);
             Ok(0)
         }
     }
