@@ -114,7 +114,8 @@ pub struct SimSettings {
     pub throws: throws::ThrowSettings,
     /// The camera (its noise is multiplied by `noise`).
     pub camera: CameraSettings,
-    /// The estimator. It assumes the camera's noise times `noise`, and the world's drag.
+    /// The estimator. It assumes the camera's noise times `noise`, and the world's drag; the
+    /// standard-deviation bounds of its convergence test are multiplied by `max(1, noise)`.
     pub ekf: EkfSettings,
     /// The arm's execution (its errors are multiplied by `noise`).
     pub tracking: tracking::TrackingSettings,

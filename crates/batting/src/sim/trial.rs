@@ -99,6 +99,15 @@ impl Experiment {
     /// Validate `settings` against `scenario`.
     pub fn new(scenario: &Scenario, settings: SimSettings) -> Result<Experiment, BattingError> {
         settings.validate()?;
+        // A noisier camera gives a filter that cannot reach the paper-noise bounds of
+        // "converges enough": the bounds grow with the noise (never shrink below them).
+        let mut settings = settings;
+        let scale = settings.noise.max(1.0);
+        let c = &mut settings.ekf.convergence;
+        c.max_position_std *= scale;
+        c.max_velocity_std *= scale;
+        c.max_angle_std *= scale;
+        c.max_angular_velocity_std *= scale;
         let mut problem = scenario.problem.clone();
         problem.settings.planning_latency = settings.planning_latency;
         problem.settings.edge_contacts = settings.edge_contacts;
