@@ -56,6 +56,10 @@ pub struct CommonArgs {
     /// since such line contacts rarely strike where planned).
     #[arg(long)]
     pub edge_contacts: bool,
+    /// Coulomb friction coefficient of the true impact (a reality gap: the planner assumes
+    /// none).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub friction: f64,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -142,6 +146,7 @@ fn experiment(c: &CommonArgs) -> Result<Experiment, BattingError> {
         planning_latency: c.latency,
         drag_compensation: if c.compensate_drag { 3 } else { 0 },
         edge_contacts: c.edge_contacts,
+        friction: c.friction,
         ..SimSettings::default()
     };
     s.world.drag = match c.drag.as_str() {

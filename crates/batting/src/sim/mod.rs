@@ -146,6 +146,10 @@ pub struct SimSettings {
     /// world 38 of 133 hexagon edge plans missed by over 1 mm; with noise they almost always
     /// miss). The paper's experiment batted the hexagon at its vertices.
     pub edge_contacts: bool,
+    /// Coulomb friction coefficient μ of the true impact (`--friction`), a reality gap: the
+    /// planner assumes a frictionless contact (Sec. II), the world then applies
+    /// [`crate::friction::arm_impact_with_friction`]. Default 0.
+    pub friction: f64,
 }
 
 impl Default for SimSettings {
@@ -165,6 +169,7 @@ impl Default for SimSettings {
             follow_through: 0.1,
             drag_compensation: 0,
             edge_contacts: false,
+            friction: 0.0,
         }
     }
 }
@@ -184,6 +189,7 @@ impl SimSettings {
         self.tracking.validate()?;
         self.contact.validate()?;
         non_negative("planning_latency", self.planning_latency)?;
+        non_negative("friction", self.friction)?;
         if self.planning_latency > 1.0 {
             return Err(BattingError::field(
                 "planning_latency",

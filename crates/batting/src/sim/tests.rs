@@ -409,3 +409,45 @@ fn bad_settings_are_errors_not_panics() {
     s.camera.frame_rate = 0.0;
     assert!(Experiment::new(&scenario, s).is_err());
 }
+
+#[test]
+fn friction_is_a_reality_gap_that_spins_the_object_and_never_adds_energy() {
+    // The exact world with friction: the planner assumed none, so the spin after the impact
+    // differs from the frictionless one, and the impact dissipates (object + arm).
+    let base = experiment("paper-ellipse", Policy::Perfect, 0.0, DragSetting::Off);
+    let mut settings = base.settings.clone();
+    settings.friction = 0.3;
+    let rough = Experiment::new(&Scenario::builtin("paper-ellipse").unwrap(), settings).unwrap();
+    let arm = &rough.problem.arm;
+    let mut compared = 0;
+    for i in 0..12 {
+        let (smooth, _) = run_trial(&base, 5, i, false);
+        let (r, _) = run_trial(&rough, 5, i, false);
+        let (Some(a), Some(b)) = (smooth.impact, r.impact) else {
+            continue;
+        };
+        compared += 1;
+        assert!((a.object_after.angular_velocity - b.object_after.angular_velocity).abs() > 1e-3);
+        let o = &rough.problem.object;
+        let energy = |v: Vec2, w: f64, td: [f64; 2]| {
+            0.5 * o.mass * v.norm_squared()
+                + 0.5 * o.inertia * w * w
+                + arm.kinetic_energy(b.theta, td, crate::arm::EnergyModel::Physical)
+        };
+        let before = energy(
+            b.object_before.velocity,
+            b.object_before.angular_velocity,
+            b.theta_dot_before,
+        );
+        let after = energy(
+            b.object_after.velocity,
+            b.object_after.angular_velocity,
+            b.theta_dot_after,
+        );
+        assert!(
+            after <= before + 1e-9,
+            "trial {i}: energy {before} → {after}"
+        );
+    }
+    assert!(compared >= 4, "only {compared} batted trials");
+}

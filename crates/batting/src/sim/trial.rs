@@ -974,7 +974,7 @@ pub fn run_trial(
         point_error: (c.point - plan.contact_point).norm(),
     });
 
-    // The true impact (rigid arm, frictionless) with the arm's actual state.
+    // The true impact (rigid arm; frictionless unless `friction` > 0) with the arm's actual state.
     let (theta, theta_dot) = motion.state_at(c.time);
     let before = flight.state_at(c.time);
     let object = ImpactObject {
@@ -1008,6 +1008,38 @@ pub fn run_trial(
         problem.restitution,
         ImpactModel::Rigid,
     );
+    // The reality gap of friction (Sec. VI's future work): the planner assumed none.
+    let frictional = (s.friction > 0.0)
+        .then(|| {
+            crate::friction::arm_impact_with_friction(
+                arm,
+                theta,
+                theta_dot,
+                &object,
+                impact_point,
+                c.normal,
+                problem.restitution,
+                s.friction,
+            )
+        })
+        .flatten();
+    let (object_velocity, object_angular_velocity, theta_dot_after, impulse, vn_after) =
+        match frictional {
+            Some(f) => (
+                f.object_velocity,
+                f.object_angular_velocity,
+                f.arm_theta_dot,
+                f.impulse.normal_impulse,
+                c.normal.dot(&f.impulse.velocity_after),
+            ),
+            None => (
+                out.object_velocity,
+                out.object_angular_velocity,
+                out.arm_theta_dot.unwrap_or(theta_dot),
+                out.normal.impulse,
+                out.normal.normal_velocity_after,
+            ),
+        };
     if let Some(cr) = rec.contact.as_mut() {
         cr.point = impact_point;
         cr.point_error = (impact_point - plan.contact_point).norm();
@@ -1017,20 +1049,17 @@ pub fn run_trial(
     let after = ObjectState {
         position: before.position,
         angle: before.angle,
-        velocity: out.object_velocity,
-        angular_velocity: out.object_angular_velocity,
+        velocity: object_velocity,
+        angular_velocity: object_angular_velocity,
     };
     rec.impact = Some(ImpactRecord {
         theta,
         theta_dot_before: theta_dot,
-        theta_dot_after: out.arm_theta_dot.unwrap_or(theta_dot),
+        theta_dot_after,
         object_before: before,
         object_after: after,
-        impulse: out.normal.impulse,
-        normal_velocity: [
-            out.normal.normal_velocity_before,
-            out.normal.normal_velocity_after,
-        ],
+        impulse,
+        normal_velocity: [out.normal.normal_velocity_before, vn_after],
         batting_velocity: out.batting_velocity,
     });
     let post = Flight::simulate(
