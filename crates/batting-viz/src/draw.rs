@@ -107,6 +107,31 @@ pub fn titled<DB: DrawingBackend>(
     Ok(rest)
 }
 
+/// Equal-aspect axes for a view of the plane (x, y in m) holding `points`, padded by
+/// `pad` of their extent, with room above them for a legend of `entries`.
+pub fn plane_axes<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    points: &[(f64, f64)],
+    pad: f64,
+    entries: &[LegendEntry],
+    style: &Style,
+) -> Result<Axes<'a, DB>, VizError> {
+    let bounds = Bounds::of(points.iter().copied())
+        .map(|b| b.padded(pad, 0.3))
+        .unwrap_or(Bounds {
+            x0: -1.0,
+            x1: 1.0,
+            y0: -1.0,
+            y1: 1.0,
+        });
+    let spec = AxesSpec {
+        equal_aspect: true,
+        headroom: legend_height(entries) + 20.0,
+        ..AxesSpec::default()
+    };
+    axes(area, bounds, &spec, style)
+}
+
 /// Build axes on `area` showing `bounds` (grown for equal aspect if asked) and draw the mesh.
 pub fn axes<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,

@@ -542,20 +542,7 @@ impl Fig5 {
             Glyph::Dashed(style::QUIET, 1.5),
             "centre of mass path",
         ));
-        let bounds = Bounds::of(pts.iter().copied())
-            .map(|b| b.padded(0.06, 0.3))
-            .unwrap_or(Bounds {
-                x0: -1.0,
-                x1: 1.0,
-                y0: -1.0,
-                y1: 1.0,
-            });
-        let spec = AxesSpec {
-            equal_aspect: true,
-            headroom: draw::legend_height(&entries) + 20.0,
-            ..AxesSpec::default()
-        };
-        let mut ax = draw::axes(&area, bounds, &spec, style)?;
+        let mut ax = draw::plane_axes(&area, &pts, 0.06, &entries, style)?;
         let s = *style;
         ax.dashed(&path, s.stroke(style::QUIET, 1.5), 7.0, 5.0)?;
         ax.base()?;

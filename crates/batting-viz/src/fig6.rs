@@ -996,20 +996,7 @@ impl Fig6 {
             ),
             LegendEntry::new(Glyph::Marker(Marker::Cross, style::TARGET, 8.0), "target"),
         ];
-        let bounds = Bounds::of(pts.iter().copied())
-            .map(|b| b.padded(0.05, 0.3))
-            .unwrap_or(Bounds {
-                x0: -1.0,
-                x1: 1.0,
-                y0: -1.0,
-                y1: 1.0,
-            });
-        let spec = AxesSpec {
-            equal_aspect: true,
-            headroom: draw::legend_height(&entries) + 20.0,
-            ..AxesSpec::default()
-        };
-        let mut ax = draw::axes(&area, bounds, &spec, style)?;
+        let mut ax = draw::plane_axes(&area, &pts, 0.05, &entries, style)?;
         let s = *style;
         ax.line(&incoming, s.stroke(style::INCOMING, 2.5))?;
         ax.line(&outgoing, s.stroke(style::OUTGOING, 2.5))?;

@@ -299,20 +299,7 @@ impl Figure for Fig7 {
         let outgoing_path: Vec<(f64, f64)> = self.outgoing_path.iter().map(|p| xy(*p)).collect();
         let pts = self.scene_points();
         let entries = self.legend_entries();
-        let bounds = Bounds::of(pts.iter().copied())
-            .map(|b| b.padded(0.04, 0.3))
-            .unwrap_or(Bounds {
-                x0: -1.0,
-                x1: 1.0,
-                y0: -1.0,
-                y1: 1.0,
-            });
-        let spec = AxesSpec {
-            equal_aspect: true,
-            headroom: draw::legend_height(&entries) + 20.0,
-            ..AxesSpec::default()
-        };
-        let mut ax = draw::axes(&area, bounds, &spec, style)?;
+        let mut ax = draw::plane_axes(&area, &pts, 0.04, &entries, style)?;
         let s = *style;
         ax.line(&incoming_path, s.stroke(style::INCOMING, 2.5))?;
         ax.line(&outgoing_path, s.stroke(style::OUTGOING, 2.5))?;
