@@ -860,29 +860,30 @@ impl Problem {
     /// Run Algorithm 1 for an object known to be in `state` at time `now` (s); planning starts
     /// at `now` and takes `planning_latency`.
     pub fn plan(&self, state: &ObjectState, now: f64) -> PlanOutcome {
+        let fixed = self.settings.hit_time.is_some();
         let mut scanned = 0;
-        let mut in_reach = 0;
+        let mut in_reach: Vec<f64> = Vec::new();
         let mut total = StageCounts::default();
         let mut fallback: Option<(usize, f64)> = None;
         let mut chosen: Option<(f64, bool)> = None;
-        let mut was_in_reach = false;
         for h in self.hit_times(now) {
             scanned += 1;
             let ctx = HitTime::new(self, state, now, h);
             if !ctx.in_reach() {
-                if was_in_reach {
+                if !in_reach.is_empty() {
                     break; // beyond reach for good: t_e passed (Algorithm 1 line 4)
                 }
                 continue;
             }
-            was_in_reach = true;
-            in_reach += 1;
+            in_reach.push(h);
+            if fixed {
+                chosen = Some((h, true)); // the refinement below counts its candidates
+                break;
+            }
             let (_, counts) = ctx.sample();
             total.merge(&counts);
             let feasible = counts.feasible();
-            if feasible >= self.settings.min_feasible_states.max(1)
-                || (self.settings.hit_time.is_some() && feasible > 0)
-            {
+            if feasible >= self.settings.min_feasible_states.max(1) {
                 chosen = Some((h, true));
                 break;
             }
@@ -890,36 +891,47 @@ impl Problem {
                 fallback = Some((feasible, h));
             }
         }
-        let chosen = chosen.or(fallback.map(|(_, h)| (h, false)));
-        let Some((hit_time, threshold_met)) = chosen else {
-            let summary = if in_reach == 0 {
-                "the object never comes within the arm's reach".to_string()
-            } else {
-                let worst = Stage::ALL[..7]
-                    .iter()
-                    .max_by_key(|s| total.counts[**s as usize])
-                    .map(|s| s.key())
-                    .unwrap_or("");
-                format!("no feasible batting state at any of {in_reach} hit times in reach (most removed by {worst})")
-            };
-            return PlanOutcome::Infeasible(Infeasibility {
-                summary,
-                hit_times_scanned: scanned,
-                hit_times_in_reach: in_reach,
-                counts: total,
-            });
-        };
-        let ctx = HitTime::new(self, state, now, hit_time);
-        let (best, counts) = ctx.optimize();
-        match best.and_then(|c| self.build_plan(&ctx, c, counts.clone(), scanned, threshold_met)) {
-            Some(plan) => PlanOutcome::Planned(Box::new(plan)),
-            None => PlanOutcome::Infeasible(Infeasibility {
-                summary: "refinement found no feasible state".into(),
-                hit_times_scanned: scanned,
-                hit_times_in_reach: in_reach,
-                counts,
-            }),
+        let first = chosen.or(fallback.map(|(_, h)| (h, false)));
+        // The chosen hit time first; if its refinement finds nothing, or no sample was feasible
+        // anywhere, every hit time in reach is refined in turn: feasible sets narrower than the
+        // sampling step are found only by the refinement's margin climbing.
+        let order = first.into_iter().chain(
+            in_reach
+                .iter()
+                .filter(|h| Some(**h) != first.map(|f| f.0))
+                .map(|&h| (h, false)),
+        );
+        for (hit_time, threshold_met) in order {
+            let ctx = HitTime::new(self, state, now, hit_time);
+            let (best, counts) = ctx.optimize();
+            if fixed {
+                total = counts.clone();
+            }
+            if let Some(plan) =
+                best.and_then(|c| self.build_plan(&ctx, c, counts, scanned, threshold_met))
+            {
+                return PlanOutcome::Planned(Box::new(plan));
+            }
         }
+        let summary = if in_reach.is_empty() {
+            "the object never comes within the arm's reach".to_string()
+        } else {
+            let worst = Stage::ALL[..7]
+                .iter()
+                .max_by_key(|s| total.counts[**s as usize])
+                .map(|s| s.key())
+                .unwrap_or("");
+            format!(
+                "no feasible batting state at any of {} hit times in reach (most removed by {worst})",
+                in_reach.len()
+            )
+        };
+        PlanOutcome::Infeasible(Infeasibility {
+            summary,
+            hit_times_scanned: scanned,
+            hit_times_in_reach: in_reach.len(),
+            counts: total,
+        })
     }
 
     fn build_plan(
