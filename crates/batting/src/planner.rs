@@ -564,13 +564,14 @@ impl RowRefiner<'_, '_> {
 
     /// Bisect between a feasible `inside` and an infeasible `outside` parameter; offer the
     /// feasible end.
+    /// Returns the feasible end found.
     fn bisect_end(
         &self,
         key: Key,
         mut inside: f64,
         mut outside: f64,
         best: &mut Option<Candidate>,
-    ) {
+    ) -> f64 {
         while (outside - inside).abs() > self.tolerance {
             let mid = 0.5 * (inside + outside);
             if self.feasible(mid, key).is_some() {
@@ -582,6 +583,18 @@ impl RowRefiner<'_, '_> {
         if let Some(c) = self.feasible(inside, key) {
             Self::offer(c, best);
         }
+        inside
+    }
+
+    /// A feasible range found from one feasible parameter: both ends by bisection towards the
+    /// infeasible `a` and `b`, then the energy's minimum between the ends by golden section.
+    fn refine_range(&self, key: Key, found: f64, a: f64, b: f64, best: &mut Option<Candidate>) {
+        if let Some(c) = self.feasible(found, key) {
+            Self::offer(c, best);
+        }
+        let lo = self.bisect_end(key, found, a.min(b), best);
+        let hi = self.bisect_end(key, found, a.max(b), best);
+        self.minimize_energy(key, lo, hi, best);
     }
 
     /// Golden-section minimum of the energy on `[a, b]` (infeasible counts as +∞).
@@ -634,7 +647,7 @@ impl RowRefiner<'_, '_> {
                     for (side, s_out) in [(left, s_left), (right, s_right)] {
                         if let (false, Some(s_out)) = (matches!(side, KeyValue::Feasible(_)), s_out)
                         {
-                            self.bisect_end(key, s, s_out, best);
+                            let _ = self.bisect_end(key, s, s_out, best);
                         }
                     }
                     // The run's best sample: golden section between its neighbours.
@@ -672,12 +685,7 @@ impl RowRefiner<'_, '_> {
                     }
                     let (a, b) = (s_left.unwrap_or(s), s_right.unwrap_or(s));
                     if let Some(found) = self.climb_margin(key, a, b) {
-                        let c = self.feasible(found, key);
-                        if let Some(c) = c {
-                            Self::offer(c, best);
-                        }
-                        self.bisect_end(key, found, a, best);
-                        self.bisect_end(key, found, b, best);
+                        self.refine_range(key, found, a, b, best);
                     }
                 }
                 KeyValue::Absent => {}
@@ -720,17 +728,11 @@ impl RowRefiner<'_, '_> {
                 continue;
             }
             if c.optimum.is_some() {
-                Self::offer(c, best);
-                self.bisect_end(other, inside, start, best);
-                self.bisect_end(other, inside, outside, best);
+                self.refine_range(other, inside, start, outside, best);
             } else if let Some(found) =
                 self.climb_margin(other, start.min(inside), start.max(inside))
             {
-                if let Some(f) = self.feasible(found, other) {
-                    Self::offer(f, best);
-                }
-                self.bisect_end(other, found, start, best);
-                self.bisect_end(other, found, inside, best);
+                self.refine_range(other, found, start, inside, best);
             }
         }
     }
@@ -800,7 +802,9 @@ pub struct Plan {
     pub contact_patch: usize,
     /// Contact parameter on that patch (rad for arcs and vertex normals, edge fraction for edges).
     pub contact_parameter: f64,
-    /// Kind of the contact: `smooth` (ellipse, circle), `vertex` or `edge` (the bat flush).
+    /// Kind of the contact: `smooth` (ellipse, circle), `vertex`, `edge` (the bat flush with a
+    /// polygon edge) or `notch_edge` (flush with a hull edge across a concavity: the bat touches
+    /// its two end vertices, and the contact point is their resultant).
     pub contact_kind: &'static str,
     /// The impact computed from the planned state with the planning impact model.
     pub impact: ImpactOutcome,
@@ -1006,6 +1010,10 @@ impl Problem {
             contact_patch: c.patch,
             contact_parameter: c.parameter,
             contact_kind: match self.object.shape.as_shape().patches().get(c.patch) {
+                Some(Patch::Edge {
+                    bridges_notch: true,
+                    ..
+                }) => "notch_edge",
                 Some(Patch::Edge { .. }) => "edge",
                 Some(Patch::Vertex { .. }) => "vertex",
                 _ => "smooth",

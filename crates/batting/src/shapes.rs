@@ -37,6 +37,9 @@ pub enum Patch {
         from: Vec2,
         /// End vertex, body frame (m).
         to: Vec2,
+        /// The hull edge bridges a concavity (it is not an edge of the polygon): the bat then
+        /// touches only its two end vertices, and a contact inside it is their resultant.
+        bridges_notch: bool,
     },
     /// A hull vertex: the point is fixed and the normal sweeps the vertex's normal cone;
     /// `s` is the polar angle of the inward normal (rad), in `[start, end]`.
@@ -81,7 +84,7 @@ impl Patch {
                 let normal = Vec2::new(-b * cos, -a * sin).normalize();
                 BoundaryPoint { point, normal }
             }
-            Patch::Edge { from, to } => {
+            Patch::Edge { from, to, .. } => {
                 let point = from + (to - from) * s;
                 BoundaryPoint {
                     point,
@@ -308,7 +311,7 @@ impl Polygon {
         let unit_inertia = second_moment / (12.0 * area) - centroid.norm_squared();
         let vertices: Vec<Vec2> = pts.iter().map(|p| p - centroid).collect();
         let hull = convex_hull(&vertices);
-        let patches = hull_patches(&hull);
+        let patches = hull_patches(&hull, &vertices);
         Ok(Polygon {
             vertices,
             hull,
@@ -385,7 +388,10 @@ fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
     hull
 }
 
-fn hull_patches(hull: &[Vec2]) -> Vec<Patch> {
+fn hull_patches(hull: &[Vec2], polygon: &[Vec2]) -> Vec<Patch> {
+    let n_poly = polygon.len();
+    let is_polygon_edge =
+        |a: Vec2, b: Vec2| (0..n_poly).any(|k| polygon[k] == a && polygon[(k + 1) % n_poly] == b);
     let n = hull.len();
     let mut patches = Vec::with_capacity(2 * n);
     for i in 0..n {
@@ -407,6 +413,7 @@ fn hull_patches(hull: &[Vec2]) -> Vec<Patch> {
         patches.push(Patch::Edge {
             from: here,
             to: next,
+            bridges_notch: !is_polygon_edge(here, next),
         });
     }
     patches
@@ -527,9 +534,24 @@ mod tests {
         assert!((p.centroid_in_input_frame.y - 0.024715).abs() < 1e-6);
         // σ = 2.6719e-5 for m = 0.0175 (NOTES §1.2).
         assert!((p.unit_inertia() * 0.0175 - 2.6719e-5).abs() < 1e-9);
-        // Non-convex: the reflex vertex (−0.01, 0) is not on the hull.
+        // Non-convex: the reflex vertex (−0.01, 0) is not on the hull, and one hull edge
+        // bridges the notch.
         assert_eq!(p.vertices.len(), 6);
         assert_eq!(p.hull.len(), 5);
+        let bridges = p
+            .patches()
+            .iter()
+            .filter(|q| {
+                matches!(
+                    q,
+                    Patch::Edge {
+                        bridges_notch: true,
+                        ..
+                    }
+                )
+            })
+            .count();
+        assert_eq!(bridges, 1);
     }
 
     #[test]

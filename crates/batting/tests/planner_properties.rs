@@ -315,6 +315,33 @@ fn planner_finds_the_other_branch_next_to_a_refined_range_end() {
     );
 }
 
+/// Regression (found by a wider run of the random throws): a feasible range found by climbing
+/// the margin between two infeasible samples must also have its energy minimised inside, not
+/// only its ends taken. hexagon, throw perturbed, hit time 0.5152: on edge patch 11 the range
+/// s ∈ [0.447, 0.553] is cheapest at s ≈ 0.4965 (E = 4.0168 J) while its ends cost ≈ 4.07 J.
+#[test]
+fn planner_minimises_energy_inside_a_range_found_by_margin_climbing() {
+    let s = perturbed(
+        "hexagon",
+        [3.0536077109744935, 0.8471952910620898],
+        [-5.324498757535218, 1.5653275621236906],
+        2.405523398888825,
+        [2.3101209377070573, -0.41197995614754496],
+        0.5152,
+    );
+    let plan = planned(&s);
+    verify_plan(&s, &plan).unwrap();
+    let bf = brute_force(&s, &s.problem, 0.5152, FINE_SAMPLES, 0, 19);
+    let (best, ..) = bf.best.unwrap();
+    assert!(
+        plan.energy <= best + BRUTE_FORCE_TOL,
+        "plan energy {} J at θ {:?}; a feasible state at {best} J exists at contact {:?}",
+        plan.energy,
+        plan.theta,
+        bf.best_contact
+    );
+}
+
 /// Infeasible outcomes carry reason counts that sum to the sampled candidates: two IK
 /// branches per contact sample per hit time in reach.
 #[test]
