@@ -15,9 +15,10 @@
 //! 6. **Execution** ([`tracking`]): the arm runs the commanded bang-coast swing imperfectly.
 //! 7. **Contact** ([`contact`]): continuous collision detection between the true bat and the
 //!    true object; none is "missed object".
-//! 8. **Impact** ([`crate::impact::arm_impact`], rigid arm, frictionless) with the arm's
-//!    actual state at the contact, then free flight with drag; the miss distance is the closest
-//!    approach of the centre of mass to the target ([`outcome`]).
+//! 8. **Impact** ([`crate::impact::arm_impact`], rigid arm, frictionless; or with Coulomb
+//!    friction, [`SimSettings::friction`]) with the arm's actual state at the contact, then free
+//!    flight with drag; the miss distance is the closest approach of the centre of mass to the
+//!    target ([`outcome`]).
 //!
 //! **The planner's model and the world differ.** The planner ([`crate::planner`]) is
 //! drag-free: its task condition (eq. (12)) sends the object on a parabola to the target. The
