@@ -655,7 +655,11 @@ fn attempt(
                 contact_point: None,
                 executed: false,
             };
-            rec.no_plan_reason = Some(inf.summary);
+            // Keep the most telling reason: once the object has passed, later attempts can only
+            // say it is out of reach, which hides why the attempts in reach failed.
+            if inf.hit_times_in_reach > 0 || rec.no_plan_reason.is_none() {
+                rec.no_plan_reason = Some(inf.summary);
+            }
             (Err(inf.hit_times_in_reach), a)
         }
     };
