@@ -224,14 +224,21 @@ fn planner_finds_feasible_contact_range_narrower_than_its_sampling_step() {
         [2.0718386789551677, -0.10320327430434767],
         0.41,
     );
-    let plan = planned(&s);
-    verify_plan(&s, &plan).unwrap();
-    let bf = brute_force(&s, &s.problem, 0.41, FINE_SAMPLES, 0, 7);
-    let (best, ..) = bf.best.unwrap();
+    let best = plan_matches_brute_force(&s, 0.41, 7);
     assert!(
         best < -5.21,
         "the brute force finds the narrow range: {best}"
     );
+}
+
+/// Plan `s` (its hit time fixed at `hit`), check the plan physically, and require its energy
+/// within [`BRUTE_FORCE_TOL`] of a fine brute-force search at that hit time; the brute force's
+/// best energy (J).
+fn plan_matches_brute_force(s: &Scenario, hit: f64, seed: u64) -> f64 {
+    let plan = planned(s);
+    verify_plan(s, &plan).unwrap();
+    let bf = brute_force(s, &s.problem, hit, FINE_SAMPLES, 0, seed);
+    let (best, ..) = bf.best.unwrap();
     assert!(
         plan.energy <= best + BRUTE_FORCE_TOL,
         "plan energy {} J at θ {:?}; a feasible state at {best} J exists at contact {:?}",
@@ -239,6 +246,7 @@ fn planner_finds_feasible_contact_range_narrower_than_its_sampling_step() {
         plan.theta,
         bf.best_contact
     );
+    best
 }
 
 /// A perturbed throw with its hit time fixed.
@@ -275,17 +283,7 @@ fn planner_refines_a_feasible_range_ending_before_the_first_sample() {
         [1.7140791322754978, -0.06567906945352472],
         0.47,
     );
-    let plan = planned(&s);
-    verify_plan(&s, &plan).unwrap();
-    let bf = brute_force(&s, &s.problem, 0.47, FINE_SAMPLES, 0, 11);
-    let (best, ..) = bf.best.unwrap();
-    assert!(
-        plan.energy <= best + BRUTE_FORCE_TOL,
-        "plan energy {} J at θ {:?}; a feasible state at {best} J exists at contact {:?}",
-        plan.energy,
-        plan.theta,
-        bf.best_contact
-    );
+    plan_matches_brute_force(&s, 0.47, 11);
 }
 
 /// Regression (found by the random throws): the other IK branch feasible only in a sliver
@@ -302,17 +300,7 @@ fn planner_finds_the_other_branch_next_to_a_refined_range_end() {
         [1.733345508504344, 0.13689977198703326],
         0.44,
     );
-    let plan = planned(&s);
-    verify_plan(&s, &plan).unwrap();
-    let bf = brute_force(&s, &s.problem, 0.44, FINE_SAMPLES, 0, 15);
-    let (best, ..) = bf.best.unwrap();
-    assert!(
-        plan.energy <= best + BRUTE_FORCE_TOL,
-        "plan energy {} J at θ {:?}; a feasible state at {best} J exists at contact {:?}",
-        plan.energy,
-        plan.theta,
-        bf.best_contact
-    );
+    plan_matches_brute_force(&s, 0.44, 15);
 }
 
 /// Regression (found by a wider run of the random throws): a feasible range found by climbing
@@ -329,17 +317,7 @@ fn planner_minimises_energy_inside_a_range_found_by_margin_climbing() {
         [2.3101209377070573, -0.41197995614754496],
         0.5152,
     );
-    let plan = planned(&s);
-    verify_plan(&s, &plan).unwrap();
-    let bf = brute_force(&s, &s.problem, 0.5152, FINE_SAMPLES, 0, 19);
-    let (best, ..) = bf.best.unwrap();
-    assert!(
-        plan.energy <= best + BRUTE_FORCE_TOL,
-        "plan energy {} J at θ {:?}; a feasible state at {best} J exists at contact {:?}",
-        plan.energy,
-        plan.theta,
-        bf.best_contact
-    );
+    plan_matches_brute_force(&s, 0.5152, 19);
 }
 
 /// Infeasible outcomes carry reason counts that sum to the sampled candidates: two IK
