@@ -150,6 +150,10 @@ pub struct SwingProblem {
 /// polish around the best point starts in the right basin for the piecewise-smooth max-min.
 pub const MARGIN_GRID: usize = 48;
 
+/// Floor of the slack scales in [`SwingProblem::margin`] (rad, s): only keeps a zero
+/// displacement or time from dividing by zero; far below any real swing's.
+const SCALE_FLOOR: f64 = 1e-12;
+
 /// Relative width (of ω₁) to which the margin's maximiser is polished: the margin only guides
 /// the search, feasibility itself is decided exactly by [`SwingProblem::feasible_theta1_dot`].
 const MARGIN_TOLERANCE: f64 = 1e-6;
@@ -163,6 +167,20 @@ pub fn max_displacement(time: f64, omega: f64, delta: f64) -> f64 {
     }
     let v = omega.min(delta * time);
     v * (time - v / (2.0 * delta))
+}
+
+/// Whether both joints can cover `delta_theta` (rad) from rest within `time` (s), under the
+/// speed limits ω (rad/s) and acceleration limits δ (rad/s²): [`max_displacement`] per joint.
+/// Necessary for any feasible swing, and needs no velocity line.
+pub fn displacement_possible(
+    delta_theta: [f64; 2],
+    time: f64,
+    velocity_limits: [f64; 2],
+    acceleration_limits: [f64; 2],
+) -> bool {
+    (0..2).all(|k| {
+        delta_theta[k].abs() <= max_displacement(time, velocity_limits[k], acceleration_limits[k])
+    })
 }
 
 impl SwingProblem {
@@ -182,14 +200,12 @@ impl SwingProblem {
 
     /// Whether both joints could possibly cover their displacement in the time available.
     pub fn displacement_possible(&self) -> bool {
-        (0..2).all(|k| {
-            self.delta_theta[k].abs()
-                <= max_displacement(
-                    self.time_available,
-                    self.velocity_limits[k],
-                    self.acceleration_limits[k],
-                )
-        })
+        displacement_possible(
+            self.delta_theta,
+            self.time_available,
+            self.velocity_limits,
+            self.acceleration_limits,
+        )
     }
 
     /// Value of one constraint at θ̇₁ (`≥ 0` when satisfied; units of the inequality: rad/s
@@ -230,12 +246,12 @@ impl SwingProblem {
             Constraint::Speed1 => self.velocity_limits[0],
             Constraint::Speed2 => self.velocity_limits[1],
             Constraint::Direction1 => {
-                self.delta_theta[0].abs().max(1e-12) * self.velocity_limits[0]
+                self.delta_theta[0].abs().max(SCALE_FLOOR) * self.velocity_limits[0]
             }
             Constraint::Direction2 => {
-                self.delta_theta[1].abs().max(1e-12) * self.velocity_limits[1]
+                self.delta_theta[1].abs().max(SCALE_FLOOR) * self.velocity_limits[1]
             }
-            _ => self.time_available.abs().max(1e-12),
+            _ => self.time_available.abs().max(SCALE_FLOOR),
         };
         self.slack(constraint, theta1_dot) / scale
     }

@@ -17,7 +17,7 @@ use crate::impact::{
     arm_impact, arm_mobility, object_mobility, ImpactModel, ImpactObject, ImpactOutcome,
 };
 use crate::math::{golden_section_max, golden_section_min, rotation, Vec2};
-use crate::motion::{Interval, SwingProblem, SwingTiming, VelocityLine};
+use crate::motion::{displacement_possible, Interval, SwingProblem, SwingTiming, VelocityLine};
 use crate::shapes::{ObjectShape, Patch, SamplingDensity};
 use crate::task::{normal_batting_velocity, task_roots, TaskRoot};
 use serde_json::{json, Value};
@@ -313,12 +313,16 @@ impl<'a> HitTime<'a> {
                 }
             };
             stages[branch] = Stage::SwingTime;
-            let dummy = VelocityLine {
-                lambda1: 0.0,
-                lambda2: 0.0,
-            };
-            let in_time = SwingProblem::new(arm, pose.theta, dummy, self.time_available)
-                .displacement_possible();
+            let delta_theta = [
+                pose.theta[0] - arm.initial_angles[0],
+                pose.theta[1] - arm.initial_angles[1],
+            ];
+            let in_time = displacement_possible(
+                delta_theta,
+                self.time_available,
+                arm.velocity_limits,
+                arm.acceleration_limits,
+            );
             if !in_time && prefilter {
                 continue;
             }

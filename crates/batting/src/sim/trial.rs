@@ -1012,7 +1012,8 @@ pub fn run_trial(
         problem.restitution,
         ImpactModel::Rigid,
     );
-    // The reality gap of friction (Sec. VI's future work): the planner assumed none.
+    // The reality gap of friction (Sec. VI's future work): the planner assumed none. Should
+    // friction jam the contact (the trace has no end, `None`), the frictionless impact stands.
     let frictional = (s.friction > 0.0)
         .then(|| {
             crate::friction::arm_impact_with_friction(
