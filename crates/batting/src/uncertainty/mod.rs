@@ -449,13 +449,49 @@ const BAT_INTEGRAL_TOLERANCE: f64 = 1e-8;
 /// Absolute tolerance of each disc probability inside that integral: its errors are weighted
 /// by a density integrating to at most 1, so they add at most this to the total.
 const NESTED_DISK_TOLERANCE: f64 = 1e-9;
-/// The bat's ends count as out of reach of the contact beyond this many standard deviations.
-const BAT_TAIL_SIGMAS: f64 = 12.0;
+/// The bat integral's window: the contact's normal mass beyond this many standard deviations
+/// (`2Φ(−8.5) ≈ 2e-17`) is dropped, far below [`BAT_INTEGRAL_TOLERANCE`].
+const BAT_TAIL_SIGMAS: f64 = 8.5;
+/// A contact whose mean lies this many standard deviations inside both ends of the bat is
+/// taken as independent of them: `P ≈ P(hit) · P(‖m‖ < r)`. With `q` the contact's mass off
+/// the bat, `P − P(hit)·P(‖m‖ < r) = q·P(‖m‖ < r) − ∫_off φ(a) P(‖m‖ < r | a) da`, both terms in
+/// `[0, q]`, so the error is at most `q ≤ 2Φ(−6.5) ≈ 8e-11`, below [`BAT_INTEGRAL_TOLERANCE`].
+const BAT_INSIDE_SIGMAS: f64 = 6.5;
+
+/// How finely [`forecast_with`] integrates the success probability.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Accuracy {
+    /// The reported probability: the bat integral to [`BAT_INTEGRAL_TOLERANCE`], each disc
+    /// probability inside it to [`NESTED_DISK_TOLERANCE`].
+    Report,
+    /// The objective's search (ranking candidates): to [`SEARCH_TOLERANCE`], a hundredth of
+    /// what 10⁶ throws resolve; the chosen plan is then forecast at [`Accuracy::Report`].
+    Search,
+}
+
+/// Absolute tolerance (probability) of the bat integral and of each disc probability in it at
+/// [`Accuracy::Search`]: 1e-5 is a hundredth of what 10⁶ throws resolve (1e-3); candidates this
+/// close are alike to any experiment.
+pub const SEARCH_TOLERANCE: f64 = 1e-5;
 
 /// Propagate `uncertainty` through `plan`: the landing covariance and the success
 /// probability. `None` when the believed model has no impact at the plan (the bodies do not
 /// approach, or the flight has no closest approach).
 pub fn forecast(problem: &Problem, plan: &Plan, uncertainty: &Uncertainty) -> Option<Forecast> {
+    forecast_with(problem, plan, uncertainty, Accuracy::Report)
+}
+
+/// [`forecast`] with the probability integrated to `accuracy`.
+pub fn forecast_with(
+    problem: &Problem,
+    plan: &Plan,
+    uncertainty: &Uncertainty,
+    accuracy: Accuracy,
+) -> Option<Forecast> {
+    let (outer_tolerance, disk_tolerance) = match accuracy {
+        Accuracy::Report => (BAT_INTEGRAL_TOLERANCE, NESTED_DISK_TOLERANCE),
+        Accuracy::Search => (SEARCH_TOLERANCE, SEARCH_TOLERANCE),
+    };
     let model = forward_model(problem, plan, &uncertainty.belief);
     let (mean, jac) = linearise(&model)?;
     let sigma = uncertainty.source_covariance();
@@ -471,9 +507,15 @@ pub fn forecast(problem: &Problem, plan: &Plan, uncertainty: &Uncertainty) -> Op
     let m2 = |m: &Matrix2<f64>| [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]];
     let hit_probability = normal_interval(a_mean, a_std, lo, hi);
     let inside_bat =
-        a_mean - BAT_TAIL_SIGMAS * a_std > lo && a_mean + BAT_TAIL_SIGMAS * a_std <= hi;
+        a_mean - BAT_INSIDE_SIGMAS * a_std > lo && a_mean + BAT_INSIDE_SIGMAS * a_std <= hi;
     let success_probability = if a_std == 0.0 || inside_bat {
-        hit_probability * disk_probability(miss, m2(&landing_covariance), r)
+        let disk = match accuracy {
+            Accuracy::Report => disk_probability(miss, m2(&landing_covariance), r),
+            Accuracy::Search => {
+                disk_probability_within(miss, m2(&landing_covariance), r, disk_tolerance)
+            }
+        };
+        hit_probability * disk
     } else {
         // m | a ~ N(m̄ + β (a − ā), Σ_m − β βᵀ σ_a²), β = Σ_ma / σ_a².
         let beta = [cov3[(0, 2)] / a_var, cov3[(1, 2)] / a_var];
@@ -496,11 +538,11 @@ pub fn forecast(problem: &Problem, plan: &Plan, uncertainty: &Uncertainty) -> Op
             |a| {
                 let shift = a - a_mean;
                 let m = [miss[0] + beta[0] * shift, miss[1] + beta[1] * shift];
-                density(a) * disk_probability_within(m, cond, r, NESTED_DISK_TOLERANCE)
+                density(a) * disk_probability_within(m, cond, r, disk_tolerance)
             },
             window.0,
             window.1,
-            BAT_INTEGRAL_TOLERANCE,
+            outer_tolerance,
         )
         .clamp(0.0, 1.0)
     };

@@ -19,7 +19,7 @@
 //! state's θ̇₁ is then refined by golden section on its interval. One forecast per interval
 //! keeps a plan to a few tens of forecasts (README "Success probability": the cost per plan).
 
-use super::{forecast, Uncertainty};
+use super::{forecast_with, Accuracy, Uncertainty, SEARCH_TOLERANCE};
 use crate::energy::EnergyQuadratic;
 use crate::error::BattingError;
 use crate::flight::ObjectState;
@@ -137,8 +137,11 @@ impl Objective {
 }
 
 /// Probabilities this close count as equal, and energy decides: far below what 10⁶ throws
-/// could tell apart, far above the quadrature's 1e-10.
+/// could tell apart, far above the reported probability's quadrature error (1e-8).
 pub const PROBABILITY_TIE: f64 = 1e-6;
+/// The tie when candidates are scored at [`Accuracy::Search`]: twice its quadrature error, so
+/// that quadrature noise never outvotes energy.
+pub const SEARCH_PROBABILITY_TIE: f64 = 2.0 * SEARCH_TOLERANCE;
 /// Golden-section tolerance of the final θ̇₁ refinement (rad/s): 1e-4 rad/s is a hundredth of
 /// the arm's velocity error (Sec. V).
 const THETA1_DOT_TOLERANCE: f64 = 1e-4;
@@ -149,6 +152,22 @@ struct Scored {
     probability: f64,
 }
 
+/// How finely `objective`'s search scores candidates: `probability` ranks them at
+/// [`Accuracy::Search`] (the loop and `batting plan` forecast the chosen plan again at
+/// [`Accuracy::Report`]); `energy_within` compares each with its threshold at
+/// [`Accuracy::Report`].
+fn search_accuracy(objective: Objective) -> Accuracy {
+    match objective {
+        Objective::Probability => Accuracy::Search,
+        _ => Accuracy::Report,
+    }
+}
+
+/// The score of `plan` at `accuracy`: its success probability, 0 when the forecast fails.
+fn score(problem: &Problem, plan: &Plan, uncertainty: &Uncertainty, accuracy: Accuracy) -> f64 {
+    forecast_with(problem, plan, uncertainty, accuracy).map_or(0.0, |f| f.success_probability)
+}
+
 /// The plan at candidate `c`'s θ̇₁ = `theta1_dot` (feasible), with its success probability.
 fn plan_at(
     problem: &Problem,
@@ -156,6 +175,7 @@ fn plan_at(
     c: &Candidate,
     theta1_dot: f64,
     uncertainty: &Uncertainty,
+    accuracy: Accuracy,
 ) -> Option<Scored> {
     if !c.swing.is_feasible(theta1_dot) {
         return None;
@@ -171,9 +191,7 @@ fn plan_at(
     let mut at = c.clone();
     at.optimum = Some((theta1_dot, energy));
     let plan = problem.build_plan(ctx, at, Default::default(), 0, true)?;
-    let probability = forecast(problem, &plan, uncertainty)
-        .map(|f| f.success_probability)
-        .unwrap_or(0.0);
+    let probability = score(problem, &plan, uncertainty, accuracy);
     Some(Scored { plan, probability })
 }
 
@@ -199,9 +217,12 @@ fn better(objective: Objective, a: &Scored, b: &Scored) -> bool {
             }
         }
         _ => {
-            a.probability > b.probability + PROBABILITY_TIE
-                || ((a.probability - b.probability).abs() <= PROBABILITY_TIE
-                    && a.plan.energy < b.plan.energy)
+            let tie = match search_accuracy(objective) {
+                Accuracy::Search => SEARCH_PROBABILITY_TIE,
+                Accuracy::Report => PROBABILITY_TIE,
+            };
+            a.probability > b.probability + tie
+                || ((a.probability - b.probability).abs() <= tie && a.plan.energy < b.plan.energy)
         }
     }
 }
@@ -224,9 +245,8 @@ pub fn plan_with_objective(
     let PlanOutcome::Planned(base_plan) = base else {
         return base; // nothing is feasible at all
     };
-    let base_probability = forecast(problem, &base_plan, uncertainty)
-        .map(|f| f.success_probability)
-        .unwrap_or(0.0);
+    let accuracy = search_accuracy(objective);
+    let base_probability = score(problem, &base_plan, uncertainty, accuracy);
     if let Objective::EnergyWithin { min_probability } = objective {
         if base_probability >= min_probability {
             return PlanOutcome::Planned(base_plan);
@@ -262,7 +282,7 @@ pub fn plan_with_objective(
                     points[1] = Some(optimum);
                 }
                 for x in points.into_iter().flatten() {
-                    if let Some(s) = plan_at(&energy_problem, &ctx, c, x, uncertainty) {
+                    if let Some(s) = plan_at(&energy_problem, &ctx, c, x, uncertainty, accuracy) {
                         if better(objective, &s, &best) {
                             best = s;
                             best_at = Some((h, c.clone(), *iv));
@@ -277,12 +297,13 @@ pub fn plan_with_objective(
         if let Some((h, c, iv)) = &best_at {
             let ctx = HitTime::new(&energy_problem, state, now, *h);
             let score = |x: f64| {
-                plan_at(&energy_problem, &ctx, c, x, uncertainty).map_or(-1.0, |s| s.probability)
+                plan_at(&energy_problem, &ctx, c, x, uncertainty, accuracy)
+                    .map_or(-1.0, |s| s.probability)
             };
             let (lo, hi) = (iv.lo + FEASIBILITY_MARGIN, iv.hi - FEASIBILITY_MARGIN);
             if hi > lo {
                 let x = golden_section_max(score, lo, hi, THETA1_DOT_TOLERANCE);
-                if let Some(s) = plan_at(&energy_problem, &ctx, c, x, uncertainty) {
+                if let Some(s) = plan_at(&energy_problem, &ctx, c, x, uncertainty, accuracy) {
                     if better(objective, &s, &best) {
                         best = s;
                     }
