@@ -422,6 +422,85 @@ pub fn execute<R: rand::Rng + ?Sized>(
     ArmMotion { command, end, kind }
 }
 
+/// The joint trigonometric values the rigid-body terms use, computed once per state.
+struct JointTrig {
+    /// `cos θ₂`.
+    c2: f64,
+    /// `sin θ₂`.
+    s2: f64,
+    /// `cos θ₁`.
+    c1: f64,
+    /// `cos(θ₁ + θ₂)`.
+    c12: f64,
+}
+
+impl JointTrig {
+    fn new(q: [f64; 2]) -> Self {
+        let (s2, c2) = q[1].sin_cos();
+        JointTrig {
+            c2,
+            s2,
+            c1: q[0].cos(),
+            c12: (q[0] + q[1]).cos(),
+        }
+    }
+}
+
+/// [`ArmParams::mass_matrix`], [`ArmParams::coriolis_torque`] and
+/// [`ArmParams::gravity_torque`] with the arm's constant sums taken out and the joint
+/// trigonometry shared ([`JointTrig`]): the same floating-point operations in the same order,
+/// so bitwise the same values (test `rigid_body_terms_are_the_arms_bitwise`), at three
+/// trigonometric calls per state for the model and the true arm together instead of eight.
+struct RigidBodyTerms {
+    /// `σ₁' + m l₁² + s`, the constant part of `M₁₁` (kg·m²).
+    m11: f64,
+    /// `s = σ₂ + σ_b` (kg·m²).
+    s: f64,
+    /// `l₁ d` (kg·m²).
+    l1d: f64,
+    /// `g (m₁ d₁ + (m₂ + m_b) l₁)` (N·m).
+    g1: f64,
+    /// `g d` (N·m).
+    g2: f64,
+}
+
+impl RigidBodyTerms {
+    fn new(arm: &ArmParams, gravity: f64) -> Self {
+        // As `ArmParams::inertia_sums`.
+        let s = arm.sigma2 + arm.sigmab;
+        let d = arm.m2 * arm.d2 + arm.mb * arm.db;
+        let m = arm.m2 + arm.mb;
+        let sigma1_joint = if arm.sigma1_about_com {
+            arm.sigma1 + arm.m1 * arm.d1 * arm.d1
+        } else {
+            arm.sigma1
+        };
+        RigidBodyTerms {
+            m11: sigma1_joint + m * arm.l1 * arm.l1 + s,
+            s,
+            l1d: arm.l1 * d,
+            g1: gravity * (arm.m1 * arm.d1 + (arm.m2 + arm.mb) * arm.l1),
+            g2: gravity * d,
+        }
+    }
+
+    fn mass_matrix(&self, trig: &JointTrig) -> Matrix2<f64> {
+        let c = self.l1d * trig.c2;
+        Matrix2::new(self.m11 + 2.0 * c, self.s + c, self.s + c, self.s)
+    }
+
+    fn coriolis_torque(&self, trig: &JointTrig, w: [f64; 2]) -> [f64; 2] {
+        let h = self.l1d * trig.s2;
+        let [w1, w2] = w;
+        [-h * (2.0 * w1 * w2 + w2 * w2), h * w1 * w1]
+    }
+
+    fn gravity_torque(&self, trig: &JointTrig) -> [f64; 2] {
+        let g2 = self.g2 * trig.c12;
+        [self.g1 * trig.c1 + g2, g2]
+    }
+}
+
 /// Integrate the true arm under the controller (the `Dynamics` mode).
 pub fn simulate_dynamics(
     model: &ArmParams,
@@ -443,15 +522,19 @@ pub fn simulate_dynamics(
     let g_true0 = truth.gravity_torque(command.initial, gravity);
     let g_model0 = model.gravity_torque(command.initial, gravity);
     let bias = [g_true0[0] - g_model0[0], g_true0[1] - g_model0[1]];
-    let control = |t: f64, q: [f64; 2], w: [f64; 2]| -> ([f64; 2], bool) {
+    let (model_terms, truth_terms) = (
+        RigidBodyTerms::new(model, gravity),
+        RigidBodyTerms::new(&truth, gravity),
+    );
+    let control = |t: f64, q: [f64; 2], w: [f64; 2], trig: &JointTrig| -> ([f64; 2], bool) {
         let (qr, wr, ar) = command.reference(t);
         let a_cmd = v([
             ar[0] + kd[0] * (wr[0] - w[0]) + kp[0] * (qr[0] - q[0]),
             ar[1] + kd[1] * (wr[1] - w[1]) + kp[1] * (qr[1] - q[1]),
         ]);
-        let tau = model.mass_matrix(q[1]) * a_cmd
-            + v(model.coriolis_torque(q, w))
-            + v(model.gravity_torque(q, gravity))
+        let tau = model_terms.mass_matrix(trig) * a_cmd
+            + v(model_terms.coriolis_torque(trig, w))
+            + v(model_terms.gravity_torque(trig))
             + v(bias);
         let clamped = [
             tau.x.clamp(-limits[0], limits[0]),
@@ -459,9 +542,10 @@ pub fn simulate_dynamics(
         ];
         (clamped, clamped[0] != tau.x || clamped[1] != tau.y)
     };
-    let accel = |q: [f64; 2], w: [f64; 2], tau: [f64; 2]| -> [f64; 2] {
-        let m: Matrix2<f64> = truth.mass_matrix(q[1]);
-        let rhs = v(tau) - v(truth.coriolis_torque(q, w)) - v(truth.gravity_torque(q, gravity));
+    let accel = |w: [f64; 2], tau: [f64; 2], trig: &JointTrig| -> [f64; 2] {
+        let m: Matrix2<f64> = truth_terms.mass_matrix(trig);
+        let rhs =
+            v(tau) - v(truth_terms.coriolis_torque(trig, w)) - v(truth_terms.gravity_torque(trig));
         let a = m
             .try_inverse()
             .map(|mi| mi * rhs)
@@ -477,9 +561,10 @@ pub fn simulate_dynamics(
     let mut saturated_steps = 0;
     let mut t = command.start;
     // Where the reference's acceleration jumps.
-    let switches = command.switches();
+    let mut switches = command.switches();
+    switches.sort_by(|a, b| a.total_cmp(b));
     for k in 0..=steps {
-        let (tau0, sat) = control(t, q, w);
+        let (tau0, sat) = control(t, q, w, &JointTrig::new(q));
         theta.push(q);
         theta_dot.push(w);
         torque.push(tau0);
@@ -493,8 +578,9 @@ pub fn simulate_dynamics(
         // A step that contains an acceleration switch of the reference is split there, so that
         // each RK4 sub-step integrates a smooth right-hand side.
         let f = |t: f64, q: [f64; 2], w: [f64; 2]| -> ([f64; 2], [f64; 2]) {
-            let (tau, _) = control(t, q, w);
-            (w, accel(q, w, tau))
+            let trig = JointTrig::new(q);
+            let (tau, _) = control(t, q, w, &trig);
+            (w, accel(w, tau, &trig))
         };
         let axpy = |q: [f64; 2], d: [f64; 2], s: f64| [q[0] + d[0] * s, q[1] + d[1] * s];
         // The end stages are evaluated a hair inside the sub-step, so that at a switch each
@@ -512,14 +598,11 @@ pub fn simulate_dynamics(
             }
         };
         let t_next = command.start + (k + 1) as f64 * h;
-        let mut cuts: Vec<f64> = switches
-            .iter()
-            .copied()
-            .filter(|&c| c > t && c < t_next)
-            .collect();
-        cuts.sort_by(|a, b| a.total_cmp(b));
+        // `switches` is sorted once above, so the cuts inside this step come in order without
+        // a per-step allocation.
+        let cuts = switches.iter().copied().filter(|&c| c > t && c < t_next);
         let mut t0 = t;
-        for c in cuts.into_iter().chain(std::iter::once(t_next)) {
+        for c in cuts.chain(std::iter::once(t_next)) {
             rk4(t0, &mut q, &mut w, c - t0);
             t0 = c;
         }
@@ -549,6 +632,37 @@ mod tests {
         };
         let swing = SwingProblem::new(&arm, [-0.052, 2.163], line, 0.3 - 0.0052);
         Command::swing(0.1, arm.initial_angles, swing.timing(-0.352).unwrap())
+    }
+
+    #[test]
+    fn rigid_body_terms_are_the_arms_bitwise() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        for about_com in [false, true] {
+            let mut arm = ArmParams {
+                sigma1_about_com: about_com,
+                ..ArmParams::default()
+            };
+            let mut errors = [0.0; 9];
+            for e in errors.iter_mut() {
+                *e = 0.2 * (rng.random::<f64>() - 0.5);
+            }
+            arm = perturbed_arm(&arm, &errors);
+            let terms = RigidBodyTerms::new(&arm, 9.81);
+            for _ in 0..200 {
+                let q = [
+                    6.0 * rng.random::<f64>() - 3.0,
+                    6.0 * rng.random::<f64>() - 3.0,
+                ];
+                let w = [
+                    40.0 * rng.random::<f64>() - 20.0,
+                    40.0 * rng.random::<f64>() - 20.0,
+                ];
+                let trig = JointTrig::new(q);
+                assert_eq!(terms.mass_matrix(&trig), arm.mass_matrix(q[1]));
+                assert_eq!(terms.coriolis_torque(&trig, w), arm.coriolis_torque(q, w));
+                assert_eq!(terms.gravity_torque(&trig), arm.gravity_torque(q, 9.81));
+            }
+        }
     }
 
     #[test]
