@@ -28,7 +28,11 @@
 //! Hermite interpolant, whose error behaves as `t²(1 − t)²` in the segment's parameter `t`:
 //! each segment is accepted when the flight launched at its midpoint passes within
 //! [`CURVE_TOLERANCE`] of the target's height and its crossing time is within
-//! [`TIME_TOLERANCE`] of the interpolated one, else split at the midpoint. The ends are
+//! [`TIME_TOLERANCE`] of the interpolated one, else split at the midpoint. The curve is built
+//! lazily: [`ReachCurve::new`] solves only the skeleton, and each ray refines only the segments
+//! whose directions it spans (a segment's split depends on its two nodes alone, so every
+//! segment refined is the one the curve refined everywhere would have, and a ray's roots are
+//! the same; the lob and line-of-sight parts few rays reach are never refined). The ends are
 //! extended (halving the distance to the singular direction) until both end speeds exceed
 //! the fastest launch a ray can produce, `max(|V⁻|, |V⁻ + c_max d̂|)`; since `s(φ)` falls
 //! from the line of sight to its minimum and rises to the vertical, every point of `Γ` of
@@ -126,6 +130,9 @@ pub struct ReachCurve {
     nodes: Vec<Node>,
     /// Whether each end (line of sight, vertical) may still be extended.
     open: [bool; 2],
+    /// Whether a segment's refinement failed (cap met, node not converged): the curve then
+    /// serves no more rays.
+    failed: bool,
 }
 
 fn unit(phi: f64) -> Vec2 {
@@ -244,10 +251,29 @@ fn half_line(g: [f64; 2], (lo, hi): (f64, f64)) -> (f64, f64) {
     }
 }
 
+/// The speed changes `c ∈ [lo, hi] ⊂ [0, c_max]` at which the ray `v0 + c d` (mirrored)
+/// points between the directions of nodes `a` and `b` with `V_x > 0`; `None` if none.
+fn ray_range(a: &Node, b: &Node, v0: Vec2, d: Vec2, c_max: f64) -> Option<(f64, f64)> {
+    let h = b.u - a.u;
+    // t(c) = M(c)/L₁(c), M = (V_y − u_a V_x)/h, L₁ = V_x; t ∈ [0, 1] and V_x > 0 bound c.
+    let l1 = [v0.x, d.x];
+    let m = [(v0.y - a.u * v0.x) / h, (d.y - a.u * d.x) / h];
+    let mut range = (0.0, c_max);
+    range = half_line(l1, range);
+    range = half_line(m, range);
+    range = half_line([l1[0] - m[0], l1[1] - m[1]], range);
+    if range.0.is_nan() || range.1.is_nan() || range.0 > range.1 {
+        None
+    } else {
+        Some(range)
+    }
+}
+
 impl ReachCurve {
-    /// The curve for flights from the launch point to `q` (target relative to it, m) under
-    /// drag-only `aero`; `None` with lift, without a horizontal distance, or when its nodes
-    /// do not converge.
+    /// The curve's skeleton for flights from the launch point to `q` (target relative to it,
+    /// m) under drag-only `aero` (its segments are refined when rays meet them,
+    /// [`ReachCurve::roots`]); `None` with lift, without a horizontal distance, or when its
+    /// nodes do not converge.
     pub fn new(aero: Aerodynamics, gravity: f64, q: Vec2) -> Option<Self> {
         if aero.magnus != 0.0 || q.x == 0.0 || !q.x.is_finite() || !q.y.is_finite() {
             return None;
@@ -262,6 +288,7 @@ impl ReachCurve {
             side,
             nodes: Vec::new(),
             open: [true, true],
+            failed: false,
         };
         let (lo, hi) = curve.limits();
         for k in 1..=SKELETON {
@@ -270,7 +297,7 @@ impl ReachCurve {
             let node = curve.solve(phi, curve.ballistic_speed(phi), slope)?;
             curve.nodes.push(node);
         }
-        curve.refine().then_some(curve)
+        Some(curve)
     }
 
     /// Whether the curve is the one of a flight with these parameters.
@@ -399,13 +426,15 @@ impl ReachCurve {
         })
     }
 
-    /// Split segments until each passes its midpoint check; false if the cap is met or a node
-    /// does not converge.
-    fn refine(&mut self) -> bool {
+    /// Split the segments a ray overlaps (`overlaps(a, b)`) until each passes its midpoint
+    /// check; false if the cap is met or a node does not converge. A segment's split depends
+    /// only on its two nodes, so the segments refined are those of the curve refined
+    /// everywhere; the others wait until a ray meets them (the lazy build, module doc).
+    fn refine_where(&mut self, overlaps: impl Fn(&Node, &Node) -> bool) -> bool {
         let mut i = 0;
         while i + 1 < self.nodes.len() {
             let (a, b) = (self.nodes[i], self.nodes[i + 1]);
-            if a.right_ok {
+            if a.right_ok || !overlaps(&a, &b) {
                 i += 1;
                 continue;
             }
@@ -486,7 +515,9 @@ impl ReachCurve {
     }
 
     /// The task roots of the ray `V⁺ = velocity_before + c direction` (`direction` unit) with
-    /// `0 < c ≤ c_max`, ascending; `None` when the curve cannot cover the ray's speeds.
+    /// `0 < c ≤ c_max`, ascending, after refining the segments the ray spans; `None` when the
+    /// curve cannot cover the ray's speeds or a segment's refinement fails (then for every
+    /// later ray too).
     pub fn roots(
         &mut self,
         velocity_before: Vec2,
@@ -498,7 +529,6 @@ impl ReachCurve {
         }
         let mirror = |v: Vec2| Vec2::new(self.side * v.x, v.y);
         let (v0, d) = (mirror(velocity_before), mirror(direction));
-        let mut extended = false;
         for end in 0..2 {
             for _ in 0..MAX_EXTEND {
                 if !self.enters(end, v0, d, c_max) {
@@ -508,13 +538,13 @@ impl ReachCurve {
                     return None;
                 }
                 self.extend_once(end);
-                extended = true;
             }
             if self.enters(end, v0, d, c_max) {
                 return None;
             }
         }
-        if extended && !self.refine() {
+        if self.failed || !self.refine_where(|a, b| ray_range(a, b, v0, d, c_max).is_some()) {
+            self.failed = true;
             return None;
         }
         // Along the ray V_x = L₁(c) = e + fc, V_y = a + bc (mirrored).
@@ -523,15 +553,10 @@ impl ReachCurve {
         for nodes in self.nodes.windows(2) {
             let (na, nb) = (&nodes[0], &nodes[1]);
             let h = nb.u - na.u;
-            // t(c) = M(c)/L₁(c), M = (V_y − u_a V_x)/h; t ∈ [0, 1] and V_x > 0 bound c.
-            let m = [(v0.y - na.u * v0.x) / h, (d.y - na.u * d.x) / h, 0.0, 0.0];
-            let mut range = (0.0, c_max);
-            range = half_line([l1[0], l1[1]], range);
-            range = half_line([m[0], m[1]], range);
-            range = half_line([l1[0] - m[0], l1[1] - m[1]], range);
-            if range.0.is_nan() || range.1.is_nan() || range.0 > range.1 {
+            let Some(range) = ray_range(na, nb, v0, d, c_max) else {
                 continue;
-            }
+            };
+            let m = [(v0.y - na.u * v0.x) / h, (d.y - na.u * d.x) / h, 0.0, 0.0];
             // w(t) L₁³ − L₁ = 0: Σ βₖ Mᵏ L₁³⁻ᵏ − L₁, a cubic in c (module doc).
             let beta = hermite(na.w, na.dw, nb.w, nb.dw, h);
             let l1_2 = mul(&l1, &l1);
@@ -687,5 +712,39 @@ mod tests {
             }
         }
         assert!(compared > 40, "{compared}");
+    }
+
+    /// The lazily refined curve gives every ray the roots of the curve refined everywhere
+    /// first, and refines fewer segments.
+    #[test]
+    fn lazy_refinement_gives_the_roots_of_the_full_curve() {
+        let aero = Aerodynamics {
+            drag: 0.131,
+            magnus: 0.0,
+        };
+        // The target on the −x side: the mirrored frame.
+        let q = Vec2::new(-1.8, 0.53);
+        let mut lazy = ReachCurve::new(aero, 9.8, q).unwrap();
+        let mut full = lazy.clone();
+        assert!(full.refine_where(|_, _| true));
+        let mut compared = 0;
+        for k in 0..40 {
+            let angle = std::f64::consts::PI - 1.2 + 2.4 * f64::from(k) / 39.0;
+            let n = Vec2::new(angle.cos(), angle.sin());
+            let v0 = Vec2::new(3.0, -2.9);
+            let (Some(a), Some(b)) = (lazy.roots(v0, n, 20.0), full.roots(v0, n, 20.0)) else {
+                continue;
+            };
+            assert_eq!(a, b, "{angle}");
+            compared += a.len();
+        }
+        assert!(compared > 10, "{compared}");
+        let refined = |c: &ReachCurve| c.nodes.iter().filter(|n| n.right_ok).count();
+        assert!(
+            refined(&lazy) < refined(&full),
+            "{} {}",
+            lazy.len(),
+            full.len()
+        );
     }
 }
