@@ -95,9 +95,9 @@ fn main() {
         let model = forward_model(&exp.problem, p, &belief);
         let at = |y: &[f64; SOURCES]| model.landing(y).map(|l| [l.miss.x, l.miss.y]);
         let mut linear = [fc.mean_miss.x, fc.mean_miss.y];
-        for k in 0..SOURCES {
-            linear[0] += fc.jacobian[(0, k)] * x[k];
-            linear[1] += fc.jacobian[(1, k)] * x[k];
+        for (k, xk) in x.iter().enumerate() {
+            linear[0] += fc.jacobian[(0, k)] * xk;
+            linear[1] += fc.jacobian[(1, k)] * xk;
         }
         let groups: [(&str, &[usize]); 5] = [
             ("object", &[0, 1, 2, 3, 4, 5]),
