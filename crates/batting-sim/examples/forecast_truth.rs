@@ -10,7 +10,12 @@ use batting::scenario::Scenario;
 use batting::uncertainty::{forward_model, Source, SOURCES};
 use batting_sim::trial::{execute_swing, fly, plan, sense, strike, throw, Experiment};
 use batting_sim::{lab::TrialWorld, trial_seed, Policy, SimSettings};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
 use serde_json::json;
+
+/// Draws per trial of the nonlinear Monte Carlo of the forecast's own sources.
+const DRAWS: usize = 400;
 
 /// The std of source `k` the forecast used (the object's from its covariance at the hit).
 fn u_k_std(fc: &batting::uncertainty::Forecast, k: usize) -> f64 {
@@ -114,12 +119,87 @@ fn main() {
             }
             by_group.insert(name.to_string(), json!(at(&y)));
         }
+        // The nonlinear model's success over draws of the forecast's sources, the contact
+        // the vertex the turned polygon presents to the bat (as the world's).
+        let mut used = u.clone();
+        used.object_covariance = fc.object_covariance;
+        if let Some(e) = est {
+            used.drag_std = e.drag_coefficient_std;
+        }
+        let sigma = used.source_covariance()
+            + nalgebra::SMatrix::<f64, SOURCES, SOURCES>::identity() * 1e-30;
+        let l = sigma.cholesky().expect("covariance").l();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(index);
+        let vertices: Vec<batting::math::Vec2> = exp
+            .problem
+            .object
+            .shape
+            .as_shape()
+            .patches()
+            .iter()
+            .filter_map(|p| match p {
+                batting::shapes::Patch::Vertex { point, .. } => Some(*point),
+                _ => None,
+            })
+            .collect();
+        let mut hits = 0;
+        let (mut switched, mut switched_hits, mut fixed_hits) = (0, 0, 0);
+        let planned_vertex = match model.contact {
+            batting::uncertainty::forward::BodyContact::Fixed(v) => Some(v),
+            _ => None,
+        };
+        for _ in 0..DRAWS {
+            let zv =
+                nalgebra::SVector::<f64, SOURCES>::from_fn(|_, _| StandardNormal.sample(&mut rng));
+            let y = l * zv;
+            let y: [f64; SOURCES] = std::array::from_fn(|k| y[k]);
+            let mut m = model.clone();
+            if !vertices.is_empty() {
+                let turn = batting::math::rotation(p.object_at_impact.angle + y[4]);
+                if let Some(v) = vertices.iter().min_by(|a, b| {
+                    let h = |v: &batting::math::Vec2| p.contact_normal.dot(&(turn * v));
+                    h(a).total_cmp(&h(b))
+                }) {
+                    m.contact = batting::uncertainty::forward::BodyContact::Fixed(*v);
+                    if planned_vertex.is_some_and(|pv| (pv - v).norm() > 1e-9) {
+                        switched += 1;
+                    }
+                }
+            }
+            let arm = &exp.problem.arm;
+            let good = |l: Option<batting::uncertainty::forward::Landing<f64>>| {
+                l.is_some_and(|l| {
+                    l.bat_distance > arm.l2
+                        && l.bat_distance <= arm.l2 + arm.lb
+                        && l.miss.x.hypot(l.miss.y) < used.success_radius
+                })
+            };
+            let was_switched = match (&m.contact, planned_vertex) {
+                (batting::uncertainty::forward::BodyContact::Fixed(v), Some(pv)) => {
+                    (pv - v).norm() > 1e-9
+                }
+                _ => false,
+            };
+            if good(m.landing(&y)) {
+                hits += 1;
+                if was_switched {
+                    switched_hits += 1;
+                }
+            }
+            if good(model.landing(&y)) {
+                fixed_hits += 1;
+            }
+        }
         let names: Vec<&str> = Source::ALL.iter().map(|s| s.key()).collect();
         println!(
             "{}",
             json!({
                 "index": index,
                 "p": exec.success_probability,
+                "p_mc": hits as f64 / DRAWS as f64,
+                "p_mc_fixed": fixed_hits as f64 / DRAWS as f64,
+                "mc_switched": switched as f64 / DRAWS as f64,
+                "mc_switched_hits": switched_hits as f64 / DRAWS as f64,
                 "landing": [landing.x, landing.y],
                 "mean": [fc.mean_miss.x, fc.mean_miss.y],
                 "linear": linear,

@@ -2,8 +2,11 @@
 //! finite differences of the same nonlinear forward model, the mean against the plan, and the
 //! success probability against a Monte Carlo of the nonlinear forward model.
 
+use batting::math::{rotation, Vec2};
 use batting::planner::{Plan, PlanOutcome};
 use batting::scenario::Scenario;
+use batting::shapes::Patch;
+use batting::uncertainty::forward::BodyContact;
 use batting::uncertainty::{
     forecast, forward_model, linearise, Belief, Source, Uncertainty, SOURCES,
 };
@@ -253,5 +256,63 @@ fn uncertainty_section_is_validated_and_documented_defaults_apply() {
             .settings
             .uncertainty,
         Uncertainty::default()
+    );
+}
+
+#[test]
+fn a_polygons_angle_is_integrated_where_its_landing_is_not_linear() {
+    // The lab's hexagon: the EKF's angle at the hit is uncertain by ~0.12 rad and its spin
+    // moves with it (README "Success probability"), over which a vertex's lever arm turns far
+    // from linearly. The forecast must agree with a Monte Carlo of the nonlinear model whose
+    // contact is the vertex the turned polygon presents to the bat.
+    const N: usize = 6000;
+    let (s, plan) = plan_of("hexagon");
+    let mut u = Uncertainty::default();
+    let (angle_std, spin_std, rho) = (0.12, 0.28, 0.9);
+    u.object_covariance[(4, 4)] = angle_std * angle_std;
+    u.object_covariance[(5, 5)] = spin_std * spin_std;
+    u.object_covariance[(4, 5)] = rho * angle_std * spin_std;
+    u.object_covariance[(5, 4)] = rho * angle_std * spin_std;
+    let f = forecast(&s.problem, &plan, &u).unwrap();
+    let model = forward_model(&s.problem, &plan, &u.belief);
+    let vertices: Vec<Vec2> = s
+        .problem
+        .object
+        .shape
+        .as_shape()
+        .patches()
+        .iter()
+        .filter_map(|p| match p {
+            Patch::Vertex { point, .. } => Some(*point),
+            _ => None,
+        })
+        .collect();
+    let arm = &s.problem.arm;
+    let mut hits = 0usize;
+    for x in draws(&u, N, 11) {
+        let turn = rotation(plan.object_at_impact.angle + x[4]);
+        let height = |v: &Vec2| plan.contact_normal.dot(&(turn * v));
+        let vertex = vertices
+            .iter()
+            .min_by(|a, b| height(a).total_cmp(&height(b)))
+            .unwrap();
+        let mut m = model.clone();
+        m.contact = BodyContact::Fixed(*vertex);
+        let Some(l) = m.landing(&x) else {
+            continue;
+        };
+        let on_bat = l.bat_distance > arm.l2 && l.bat_distance <= arm.l2 + arm.lb;
+        if on_bat && l.miss.x.hypot(l.miss.y) < u.success_radius {
+            hits += 1;
+        }
+    }
+    let p_mc = hits as f64 / N as f64;
+    let p = f.success_probability;
+    let mc_std = (p * (1.0 - p) / N as f64).sqrt();
+    println!("hexagon, angle std 0.12 rad: forecast {p:.4}, Monte Carlo {p_mc:.4}");
+    // The quadrature's own error (nine nodes, a linearisation about each) is well below 0.01.
+    assert!(
+        (p_mc - p).abs() <= 4.0 * mc_std + 0.01,
+        "forecast {p}, Monte Carlo {p_mc}"
     );
 }

@@ -23,6 +23,7 @@
 //! `P = ∫_{l₂}^{l₂+l_b} φ(a) P(‖m‖ < r | a) da` (the conditional Gaussian of `m` given `a`),
 //! so a plan near the end of the bat pays for the throws the bat misses.
 
+pub mod angle;
 mod calibration;
 mod disk;
 pub mod forward;
@@ -417,12 +418,21 @@ pub fn forward_model(problem: &Problem, plan: &Plan, belief: &Belief) -> Forward
 
 /// Linearised outputs: the mean `(m_x, m_y, a)` and the Jacobian (3 × 18).
 pub fn linearise(model: &ForwardModel) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, SOURCES>)> {
-    let mut x = [DualSVec64::<SOURCES>::from_re(0.0); SOURCES];
+    linearise_at(model, &[0.0; SOURCES])
+}
+
+/// [`linearise`] about the perturbation `x0` (units of [`Source::ALL`]): the outputs at `x0`
+/// and their Jacobian there.
+pub fn linearise_at(
+    model: &ForwardModel,
+    x0: &[f64; SOURCES],
+) -> Option<(SVector<f64, 3>, SMatrix<f64, 3, SOURCES>)> {
+    let mut x = x0.map(DualSVec64::<SOURCES>::from_re);
     for (i, xi) in x.iter_mut().enumerate() {
         *xi = xi.derivative(i);
     }
     // The roots in f64 first (cheap), then one dual Newton step from each.
-    let start = model.landing(&[0.0; SOURCES])?;
+    let start = model.landing(x0)?;
     let landing = model.linear_landing(&x, &start)?;
     let outputs = [landing.miss.x, landing.miss.y, landing.bat_distance];
     let mut mean = SVector::<f64, 3>::zeros();
@@ -474,6 +484,68 @@ pub enum Accuracy {
 /// close are alike to any experiment.
 pub const SEARCH_TOLERANCE: f64 = 1e-5;
 
+/// The success and hit probabilities of linearised outputs `(m_x, m_y, a)` ~ N(`mean`,
+/// `cov3`) (m, m²): `P(‖m‖ < r, l₂ < a ≤ l₂ + l_b)` and `P(l₂ < a ≤ l₂ + l_b)`, to `accuracy`.
+pub(crate) fn outcome_probabilities(
+    mean: &SVector<f64, 3>,
+    cov3: &nalgebra::Matrix3<f64>,
+    arm: &crate::arm::ArmParams,
+    r: f64,
+    accuracy: Accuracy,
+) -> (f64, f64) {
+    let (outer_tolerance, disk_tolerance) = match accuracy {
+        Accuracy::Report => (BAT_INTEGRAL_TOLERANCE, NESTED_DISK_TOLERANCE),
+        Accuracy::Search => (SEARCH_TOLERANCE, SEARCH_TOLERANCE),
+    };
+    let landing_covariance = cov3.fixed_view::<2, 2>(0, 0).into_owned();
+    let (a_mean, a_var) = (mean[2], cov3[(2, 2)].max(0.0));
+    let a_std = a_var.sqrt();
+    let (lo, hi) = (arm.l2, arm.l2 + arm.lb);
+    let miss = [mean[0], mean[1]];
+    let m2 = |m: &Matrix2<f64>| [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]];
+    let hit_probability = normal_interval(a_mean, a_std, lo, hi);
+    let inside_bat =
+        a_mean - BAT_INSIDE_SIGMAS * a_std > lo && a_mean + BAT_INSIDE_SIGMAS * a_std <= hi;
+    if a_std == 0.0 || inside_bat {
+        let disk = match accuracy {
+            Accuracy::Report => disk_probability(miss, m2(&landing_covariance), r),
+            Accuracy::Search => {
+                disk_probability_within(miss, m2(&landing_covariance), r, disk_tolerance)
+            }
+        };
+        return (hit_probability * disk, hit_probability);
+    }
+    // m | a ~ N(m̄ + β (a − ā), Σ_m − β βᵀ σ_a²), β = Σ_ma / σ_a².
+    let beta = [cov3[(0, 2)] / a_var, cov3[(1, 2)] / a_var];
+    let mut conditional = landing_covariance;
+    for i in 0..2 {
+        for j in 0..2 {
+            conditional[(i, j)] -= beta[i] * beta[j] * a_var;
+        }
+    }
+    let cond = m2(&conditional);
+    let density = |a: f64| {
+        let z = (a - a_mean) / a_std;
+        (-0.5 * z * z).exp() / (a_std * (2.0 * std::f64::consts::PI).sqrt())
+    };
+    let window = (
+        lo.max(a_mean - BAT_TAIL_SIGMAS * a_std),
+        hi.min(a_mean + BAT_TAIL_SIGMAS * a_std),
+    );
+    let success = adaptive_gauss_kronrod(
+        |a| {
+            let shift = a - a_mean;
+            let m = [miss[0] + beta[0] * shift, miss[1] + beta[1] * shift];
+            density(a) * disk_probability_within(m, cond, r, disk_tolerance)
+        },
+        window.0,
+        window.1,
+        outer_tolerance,
+    )
+    .clamp(0.0, 1.0);
+    (success, hit_probability)
+}
+
 /// Propagate `uncertainty` through `plan`: the landing covariance and the success
 /// probability. `None` when the believed model has no impact at the plan (the bodies do not
 /// approach, or the flight has no closest approach).
@@ -488,64 +560,25 @@ pub fn forecast_with(
     uncertainty: &Uncertainty,
     accuracy: Accuracy,
 ) -> Option<Forecast> {
-    let (outer_tolerance, disk_tolerance) = match accuracy {
-        Accuracy::Report => (BAT_INTEGRAL_TOLERANCE, NESTED_DISK_TOLERANCE),
-        Accuracy::Search => (SEARCH_TOLERANCE, SEARCH_TOLERANCE),
-    };
     let model = forward_model(problem, plan, &uncertainty.belief);
     let (mean, jac) = linearise(&model)?;
     let sigma = uncertainty.source_covariance();
     let cov3 = jac * sigma * jac.transpose();
     let cov3 = (cov3 + cov3.transpose()) * 0.5;
-    let landing_covariance = cov3.fixed_view::<2, 2>(0, 0).into_owned();
-    let (a_mean, a_var) = (mean[2], cov3[(2, 2)].max(0.0));
-    let a_std = a_var.sqrt();
-    let arm = &problem.arm;
-    let (lo, hi) = (arm.l2, arm.l2 + arm.lb);
     let r = uncertainty.success_radius;
-    let miss = [mean[0], mean[1]];
-    let m2 = |m: &Matrix2<f64>| [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]];
-    let hit_probability = normal_interval(a_mean, a_std, lo, hi);
-    let inside_bat =
-        a_mean - BAT_INSIDE_SIGMAS * a_std > lo && a_mean + BAT_INSIDE_SIGMAS * a_std <= hi;
-    let success_probability = if a_std == 0.0 || inside_bat {
-        let disk = match accuracy {
-            Accuracy::Report => disk_probability(miss, m2(&landing_covariance), r),
-            Accuracy::Search => {
-                disk_probability_within(miss, m2(&landing_covariance), r, disk_tolerance)
+    let (a_mean, a_std) = (mean[2], cov3[(2, 2)].max(0.0).sqrt());
+    let (success_probability, hit_probability, landing_covariance) =
+        match angle::integrate_angle(problem, plan, &model, &sigma, r, accuracy) {
+            Some(mix) => (
+                mix.success_probability,
+                mix.hit_probability,
+                mix.landing_covariance,
+            ),
+            None => {
+                let (p, h) = outcome_probabilities(&mean, &cov3, &problem.arm, r, accuracy);
+                (p, h, cov3.fixed_view::<2, 2>(0, 0).into_owned())
             }
         };
-        hit_probability * disk
-    } else {
-        // m | a ~ N(m̄ + β (a − ā), Σ_m − β βᵀ σ_a²), β = Σ_ma / σ_a².
-        let beta = [cov3[(0, 2)] / a_var, cov3[(1, 2)] / a_var];
-        let mut conditional = landing_covariance;
-        for i in 0..2 {
-            for j in 0..2 {
-                conditional[(i, j)] -= beta[i] * beta[j] * a_var;
-            }
-        }
-        let cond = m2(&conditional);
-        let density = |a: f64| {
-            let z = (a - a_mean) / a_std;
-            (-0.5 * z * z).exp() / (a_std * (2.0 * std::f64::consts::PI).sqrt())
-        };
-        let window = (
-            lo.max(a_mean - BAT_TAIL_SIGMAS * a_std),
-            hi.min(a_mean + BAT_TAIL_SIGMAS * a_std),
-        );
-        adaptive_gauss_kronrod(
-            |a| {
-                let shift = a - a_mean;
-                let m = [miss[0] + beta[0] * shift, miss[1] + beta[1] * shift];
-                density(a) * disk_probability_within(m, cond, r, disk_tolerance)
-            },
-            window.0,
-            window.1,
-            outer_tolerance,
-        )
-        .clamp(0.0, 1.0)
-    };
     let mut variance_by_source = [0.0; SOURCES];
     for (k, v) in variance_by_source.iter_mut().enumerate() {
         *v = (jac[(0, k)].powi(2) + jac[(1, k)].powi(2)) * sigma[(k, k)];
