@@ -32,7 +32,10 @@
 //! lazily: [`ReachCurve::new`] solves only the skeleton, and each ray refines only the segments
 //! whose directions it spans (a segment's split depends on its two nodes alone, so every
 //! segment refined is the one the curve refined everywhere would have, and a ray's roots are
-//! the same; the lob and line-of-sight parts few rays reach are never refined). The ends are
+//! the same). Outside the segments that may hold `Γ`'s slowest point `s(φ)` is monotone, so
+//! a segment where the ray is slower than the segment's slower node (by [`SPEED_MARGIN`]) holds
+//! no root and is not refined either: most rays of a batting swing sweep the lob directions
+//! near the vertical slowly, where `Γ` is fast. The ends are
 //! extended (halving the distance to the singular direction) until both end speeds exceed
 //! the fastest launch a ray can produce, `max(|V⁻|, |V⁻ + c_max d̂|)`; since `s(φ)` falls
 //! from the line of sight to its minimum and rises to the vertical, every point of `Γ` of
@@ -86,6 +89,10 @@ const MAX_EXTEND: usize = 60;
 const MIN_SEGMENT: f64 = 1e-9;
 /// Bisections of a monotone piece of the ray's cubic (to below 1e-18 in `t`).
 const MAX_BISECTIONS: usize = 64;
+/// Relative margin by which a ray must stay slower than a segment's slower node for the
+/// segment to be left unrefined ([`ray_needs`]): a refined interpolant's speed departs from
+/// `Γ`'s by about [`CURVE_TOLERANCE`] over `∂R/∂s` (~1e-6 m/s), far inside it.
+const SPEED_MARGIN: f64 = 1e-3;
 /// Roots closer than this (m/s, relative) are one root met at a node by two segments.
 const SAME_ROOT: f64 = 1e-9;
 
@@ -180,36 +187,70 @@ fn mul(p: &[f64; 4], q: &[f64; 4]) -> [f64; 4] {
     r
 }
 
+/// Up to four values kept in place (no allocation: the root search runs for every segment of
+/// every ray).
+#[derive(Debug, Clone, Copy, Default)]
+struct Few {
+    values: [f64; 4],
+    len: usize,
+}
+
+impl Few {
+    /// Append `v` (dropped beyond four, which the callers never reach).
+    fn push(&mut self, v: f64) {
+        if let Some(slot) = self.values.get_mut(self.len) {
+            *slot = v;
+            self.len += 1;
+        }
+    }
+
+    fn as_slice(&self) -> &[f64] {
+        &self.values[..self.len]
+    }
+}
+
 /// Every root in `[lo, hi]` of the cubic with ascending coefficients `a`: split at its
-/// critical points into monotone pieces, each sign change bisected.
-fn cubic_roots_in(a: [f64; 4], lo: f64, hi: f64) -> Vec<f64> {
+/// critical points into monotone pieces, each sign change bisected (at most three pieces, so
+/// at most four roots with `hi`).
+fn cubic_roots_in(a: [f64; 4], lo: f64, hi: f64) -> Few {
     let p = |t: f64| poly_at(&a, t);
     // Critical points: 3a₃t² + 2a₂t + a₁ = 0.
-    let mut cuts = vec![lo];
+    let mut candidates = Few::default();
+    candidates.push(lo);
     let (qa, qb, qc) = (3.0 * a[3], 2.0 * a[2], a[1]);
     let scale = qa.abs().max(qb.abs()).max(qc.abs());
     if scale > 0.0 {
         if qa.abs() <= 1e-14 * scale {
             if qb != 0.0 {
-                cuts.push(-qc / qb);
+                candidates.push(-qc / qb);
             }
         } else {
             let disc = qb * qb - 4.0 * qa * qc;
             if disc >= 0.0 {
                 let k = -0.5 * (qb + qb.signum() * disc.sqrt());
                 if k != 0.0 {
-                    cuts.push(k / qa);
-                    cuts.push(qc / k);
+                    candidates.push(k / qa);
+                    candidates.push(qc / k);
                 }
             }
         }
     }
-    cuts.retain(|t| t.is_finite() && *t >= lo && *t < hi);
+    let mut cuts = Few::default();
+    for &t in candidates.as_slice() {
+        if t.is_finite() && t >= lo && t < hi {
+            cuts.push(t);
+        }
+    }
     cuts.push(hi);
-    cuts.sort_by(f64::total_cmp);
-    cuts.dedup();
-    let mut out = Vec::new();
-    for w in cuts.windows(2) {
+    cuts.values[..cuts.len].sort_unstable_by(f64::total_cmp);
+    let mut unique = Few::default();
+    for &t in cuts.as_slice() {
+        if unique.as_slice().last() != Some(&t) {
+            unique.push(t);
+        }
+    }
+    let mut out = Few::default();
+    for w in unique.as_slice().windows(2) {
         let (mut l, mut h) = (w[0], w[1]);
         let (fl, fh) = (p(l), p(h));
         if fl == 0.0 {
@@ -267,6 +308,22 @@ fn ray_range(a: &Node, b: &Node, v0: Vec2, d: Vec2, c_max: f64) -> Option<(f64, 
     } else {
         Some(range)
     }
+}
+
+/// Whether the ray `v0 + c d` (mirrored) needs the segment from `a` to `b` refined: it points
+/// between their directions ([`ray_range`]) and, unless the segment may hold `Γ`'s slowest
+/// point (it meets `valley`, [`ReachCurve::valley`]), it is at least nearly as fast there as
+/// the segment's slower node. Outside the valley `s(φ)` is monotone, so on the segment `Γ` is
+/// no slower than that node, and a ray slower than it everywhere on the segment meets neither
+/// `Γ` nor its refined interpolant there ([`SPEED_MARGIN`]).
+fn ray_needs(a: &Node, b: &Node, v0: Vec2, d: Vec2, c_max: f64, valley: (f64, f64)) -> bool {
+    let Some((lo, hi)) = ray_range(a, b, v0, d, c_max) else {
+        return false;
+    };
+    let in_valley = b.phi > valley.0 && a.phi < valley.1;
+    // |V| is convex along the ray: its largest value on the range is at an end.
+    let fastest = (v0 + d * lo).norm().max((v0 + d * hi).norm());
+    in_valley || fastest >= (1.0 - SPEED_MARGIN) * a.speed.min(b.speed)
 }
 
 impl ReachCurve {
@@ -492,6 +549,22 @@ impl ReachCurve {
         fastest >= e.speed
     }
 
+    /// The directions (rad) between which `Γ`'s slowest point lies: the neighbours of the
+    /// slowest node (unbounded past an end), since `s(φ)` falls to its minimum and rises
+    /// after it (module doc).
+    fn valley(&self) -> (f64, f64) {
+        let slowest = (0..self.nodes.len())
+            .min_by(|&i, &j| self.nodes[i].speed.total_cmp(&self.nodes[j].speed))
+            .unwrap_or(0);
+        let phi = |i: Option<usize>, beyond: f64| {
+            i.and_then(|i| self.nodes.get(i)).map_or(beyond, |n| n.phi)
+        };
+        (
+            phi(slowest.checked_sub(1), f64::NEG_INFINITY),
+            phi(Some(slowest + 1), f64::INFINITY),
+        )
+    }
+
     /// One more node beyond end `end`, halfway to its singular direction; closes the end when
     /// it does not converge.
     fn extend_once(&mut self, end: usize) {
@@ -543,7 +616,9 @@ impl ReachCurve {
                 return None;
             }
         }
-        if self.failed || !self.refine_where(|a, b| ray_range(a, b, v0, d, c_max).is_some()) {
+        let valley = self.valley();
+        let needs = |a: &Node, b: &Node| ray_needs(a, b, v0, d, c_max, valley);
+        if self.failed || !self.refine_where(needs) {
             self.failed = true;
             return None;
         }
@@ -553,6 +628,11 @@ impl ReachCurve {
         for nodes in self.nodes.windows(2) {
             let (na, nb) = (&nodes[0], &nodes[1]);
             let h = nb.u - na.u;
+            // Only the segments the ray needs can hold its roots (`ray_needs`), and those are
+            // refined.
+            if !needs(na, nb) {
+                continue;
+            }
             let Some(range) = ray_range(na, nb, v0, d, c_max) else {
                 continue;
             };
@@ -573,7 +653,7 @@ impl ReachCurve {
                     poly[i] += beta[k] * term[i];
                 }
             }
-            for c in cubic_roots_in(poly, range.0, range.1) {
+            for &c in cubic_roots_in(poly, range.0, range.1).as_slice() {
                 if c <= 0.0 || c > c_max {
                     continue;
                 }
