@@ -175,17 +175,40 @@ const AIM_SCAN: [f64; 2] = [-1.0, 1.4];
 const AIM_SCAN_STEP: f64 = 0.05;
 /// Bisection steps on the elevation: 2.4 rad / 2⁴⁰ is far below any aim's precision.
 const AIM_BISECTIONS: usize = 40;
+/// The Illinois bracket of the clearing elevation is narrowed to this width (rad) before the
+/// bisection is replayed: about the replay's last spacing (0.05 rad / 2⁴⁰ = 4.5·10⁻¹⁴), so
+/// that only the last one or two replayed midpoints need a flight.
+const AIM_BRACKET: f64 = 5e-14;
+/// Most root-finding steps in a scan cell: the Illinois steps converge superlinearly on the
+/// smooth miss (about 8 steps), every third step is a bisection, so 60 steps bracket any
+/// cell to `0.05 / 2²⁰` at worst; a wider bracket only means more flights in the replay.
+const AIM_MAX_STEPS: usize = 60;
 
-/// Height of the true flight from `release` at `speed` and `elevation` when it passes
-/// `x = target_x` (m), or `None` if it never gets there within 3 s or before falling 10 m.
+/// What the flight at one elevation says about the aim point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Pass {
+    /// It passes `x = target_x` at this height (m).
+    At(f64),
+    /// It is proven to pass below `floor` (or never to get there): it is already below
+    /// `floor` and no longer rising, and under gravity and drag `v_y ≤ 0` stays so (the drag
+    /// opposes `v_y` and cannot reverse it; at `v_y = 0` the acceleration is `−g`).
+    Below,
+    /// It never gets there within 3 s or before falling 10 m.
+    Never,
+}
+
+/// The flight from `release` at `speed` and `elevation` until it passes `x = target_x`;
+/// stops early with [`Pass::Below`] once it is below `floor` (m) and not rising
+/// (`floor = −∞`: never early).
 fn height_over(
     release: Vec2,
     speed: f64,
     elevation: f64,
     target_x: f64,
+    floor: f64,
     drag: QuadraticDrag,
     gravity: f64,
-) -> Option<f64> {
+) -> Pass {
     let mut s = ObjectState {
         position: release,
         angle: 0.0,
@@ -197,51 +220,129 @@ fn height_over(
         let next = drag.propagate(&s, AIM_STEP, gravity, AIM_STEP);
         if next.position.x <= target_x {
             let w = (s.position.x - target_x) / (s.position.x - next.position.x);
-            return Some(s.position.y + w * (next.position.y - s.position.y));
+            return Pass::At(s.position.y + w * (next.position.y - s.position.y));
         }
         if next.position.y < release.y - 10.0 || next.velocity.x >= 0.0 {
-            return None;
+            return Pass::Never;
+        }
+        if next.position.y < floor && next.velocity.y <= 0.0 {
+            return Pass::Below;
         }
         s = next;
     }
-    None
+    Pass::Never
 }
 
-/// The lower elevation (rad) whose flight passes over `point`; the highest-reaching scanned
-/// elevation if none does.
+/// The lower elevation (rad) whose flight passes over `point`: the first cell of the scan
+/// `AIM_SCAN` whose upper end clears the point, then the root of the height's miss in that
+/// cell; if no scanned elevation clears it, the scanned elevation that comes highest.
 fn aim(release: Vec2, speed: f64, point: Vec2, drag: QuadraticDrag, gravity: f64) -> f64 {
-    let height = |e: f64| height_over(release, speed, e, point.x, drag, gravity);
+    let height = |e: f64, floor: f64| height_over(release, speed, e, point.x, floor, drag, gravity);
     let count = ((AIM_SCAN[1] - AIM_SCAN[0]) / AIM_SCAN_STEP).round() as usize;
     let mut below = None;
-    let mut best = (f64::NEG_INFINITY, 0.0);
     for k in 0..=count {
         let e = AIM_SCAN[0] + k as f64 * AIM_SCAN_STEP;
-        match height(e) {
-            Some(h) if h >= point.y => {
+        // The scan only asks whether the point is cleared: flights already below it stop.
+        match height(e, point.y) {
+            Pass::At(h) if h >= point.y => {
                 let Some(lo) = below else {
                     return e; // even the flattest throw clears the point
                 };
-                let (mut lo, mut hi) = (lo, e);
-                for _ in 0..AIM_BISECTIONS {
-                    let mid = 0.5 * (lo + hi);
-                    if height(mid).is_some_and(|h| h >= point.y) {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                return hi;
+                let full = |x: f64| height(x, f64::NEG_INFINITY);
+                let bracket = clearing_bracket(full, point.y, lo, e);
+                return replay_bisection(full, point.y, lo, e, bracket);
             }
-            Some(h) => {
-                below = Some(e);
-                if h > best.0 {
-                    best = (h, e);
-                }
+            _ => below = Some(e),
+        }
+    }
+    // No scanned elevation clears the point: the one that comes highest, from full flights.
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for k in 0..=count {
+        let e = AIM_SCAN[0] + k as f64 * AIM_SCAN_STEP;
+        if let Pass::At(h) = height(e, f64::NEG_INFINITY) {
+            if h > best.0 {
+                best = (h, e);
             }
-            None => below = Some(e),
         }
     }
     best.1
+}
+
+/// A bracket `(l, h)` within `[lo, hi]`, at most [`AIM_BRACKET`] wide, of where the flight
+/// starts to clear `y` (`h` clears it, `l` does not), where `hi` clears it and `lo` does not:
+/// Illinois (modified regula falsi) steps on the miss `height − y` while both ends have a
+/// height, a bisection every third step (and whenever an end has none).
+fn clearing_bracket(height: impl Fn(f64) -> Pass, y: f64, lo: f64, hi: f64) -> (f64, f64) {
+    let miss = |p: Pass| match p {
+        Pass::At(h) => Some(h - y),
+        Pass::Below | Pass::Never => None,
+    };
+    let (mut lo, mut hi) = (lo, hi);
+    let (mut f_lo, mut f_hi) = (miss(height(lo)), miss(height(hi)));
+    // Which end the last step kept: Illinois halves the kept end's miss when it repeats.
+    let mut kept = 0i8;
+    for step in 0..AIM_MAX_STEPS {
+        if hi - lo <= AIM_BRACKET {
+            break;
+        }
+        let secant = match (f_lo, f_hi) {
+            (Some(a), Some(b)) if step % 3 != 2 && b > a => Some(hi - b * (hi - lo) / (b - a)),
+            _ => None,
+        };
+        let mid = secant
+            .filter(|m| *m > lo && *m < hi)
+            .unwrap_or(0.5 * (lo + hi));
+        let f_mid = miss(height(mid));
+        if f_mid.is_some_and(|f| f >= 0.0) {
+            hi = mid;
+            f_hi = f_mid;
+            if kept == -1 {
+                f_lo = f_lo.map(|f| 0.5 * f);
+            }
+            kept = -1;
+        } else {
+            lo = mid;
+            f_lo = f_mid;
+            if kept == 1 {
+                f_hi = f_hi.map(|f| 0.5 * f);
+            }
+            kept = 1;
+        }
+    }
+    (lo, hi)
+}
+
+/// The 40 bisections of `[lo, hi]` on "the flight clears `y`", replayed from a `bracket`
+/// of the clearing elevation: a midpoint at or above the bracket's clearing end clears, one at
+/// or below its other end does not (the height rises through `y` once in the cell), and only
+/// midpoints inside the bracket are flown. Bitwise the bisection's answer, from one or two
+/// flights instead of 40.
+fn replay_bisection(
+    height: impl Fn(f64) -> Pass,
+    y: f64,
+    lo: f64,
+    hi: f64,
+    bracket: (f64, f64),
+) -> f64 {
+    let clears = |e: f64| {
+        if e >= bracket.1 {
+            true
+        } else if e <= bracket.0 {
+            false
+        } else {
+            matches!(height(e), Pass::At(h) if h >= y)
+        }
+    };
+    let (mut lo, mut hi) = (lo, hi);
+    for _ in 0..AIM_BISECTIONS {
+        let mid = 0.5 * (lo + hi);
+        if clears(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
 }
 
 #[cfg(test)]
@@ -293,6 +394,62 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             // Within the spacing of the check's samples (0.65 mm).
             assert!(near < 1e-3, "k = {k}: passes {near} m from the aim point");
+        }
+    }
+
+    /// The former aim: the scan with full flights, then 40 bisections, each flown.
+    fn bisected_aim(release: Vec2, speed: f64, point: Vec2, drag: QuadraticDrag, g: f64) -> f64 {
+        let clears = |e: f64| {
+            matches!(height_over(release, speed, e, point.x, f64::NEG_INFINITY, drag, g),
+                Pass::At(h) if h >= point.y)
+        };
+        let count = ((AIM_SCAN[1] - AIM_SCAN[0]) / AIM_SCAN_STEP).round() as usize;
+        let mut below = None;
+        let mut best = (f64::NEG_INFINITY, 0.0);
+        for k in 0..=count {
+            let e = AIM_SCAN[0] + k as f64 * AIM_SCAN_STEP;
+            if clears(e) {
+                let Some(lo) = below else { return e };
+                let (mut lo, mut hi) = (lo, e);
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    if clears(mid) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                return hi;
+            }
+            if let Pass::At(h) = height_over(release, speed, e, point.x, f64::NEG_INFINITY, drag, g)
+            {
+                if h > best.0 {
+                    best = (h, e);
+                }
+            }
+            below = Some(e);
+        }
+        best.1
+    }
+
+    #[test]
+    fn aim_is_the_bisected_aim() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(17);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.random::<f64>();
+        for _ in 0..60 {
+            let release = Vec2::new(u(3.0, 3.5), u(0.5, 1.0));
+            // Aim points beyond the default box too, some out of reach at the speed.
+            let point = Vec2::new(u(0.0, 1.0), u(0.0, 2.5));
+            let speed = u(4.0, 8.0);
+            let drag = QuadraticDrag {
+                coefficient: u(0.0, 0.3),
+            };
+            let new = aim(release, speed, point, drag, 9.8);
+            let old = bisected_aim(release, speed, point, drag, 9.8);
+            assert!(
+                (new - old).abs() < 1e-12,
+                "{release:?} {point:?} {speed}: {new} vs {old}"
+            );
         }
     }
 
