@@ -29,6 +29,21 @@ const MAX_INTERVALS: usize = 400;
 /// (`Φ(−12) ≈ 1.8·10⁻³³`).
 const TAIL_SIGMAS: f64 = 12.0;
 
+/// A normal tail beyond this many standard deviations is dropped from a difference of CDFs:
+/// its mass `Φ(−8.5) ≈ 9.5·10⁻¹⁸` is below a tenth of the spacing of floats near 1, so it
+/// changes an interval's probability by less than 10⁻¹⁷ absolute, and skips the error
+/// function where a quadrature node lies deep inside or outside an interval.
+const NEGLIGIBLE_TAIL_Z: f64 = 8.5;
+
+/// `Φ(z)` for the lower end of an interval (`z ≤ 0`): 0 beyond [`NEGLIGIBLE_TAIL_Z`].
+fn lower_tail(z: f64) -> f64 {
+    if z < -NEGLIGIBLE_TAIL_Z {
+        0.0
+    } else {
+        normal_cdf(z)
+    }
+}
+
 /// The standard normal CDF `Φ(x)`, accurate in both tails.
 pub fn normal_cdf(x: f64) -> f64 {
     0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
@@ -43,11 +58,14 @@ pub fn normal_interval(mean: f64, std: f64, lo: f64, hi: f64) -> f64 {
         return if mean > lo && mean < hi { 1.0 } else { 0.0 };
     }
     let (zl, zh) = ((lo - mean) / std, (hi - mean) / std);
-    // Subtract the smaller tail masses: accurate when both ends lie on the same side.
+    // Subtract the smaller tail masses: accurate when both ends lie on the same side. A tail
+    // beyond NEGLIGIBLE_TAIL_Z counts as 0 (an error below 10⁻¹⁷).
     if zl > 0.0 {
-        normal_cdf(-zl) - normal_cdf(-zh)
+        lower_tail(-zl) - lower_tail(-zh)
+    } else if zh > NEGLIGIBLE_TAIL_Z {
+        1.0 - lower_tail(zl)
     } else {
-        normal_cdf(zh) - normal_cdf(zl)
+        normal_cdf(zh) - lower_tail(zl)
     }
     .clamp(0.0, 1.0)
 }
@@ -174,6 +192,10 @@ pub fn adaptive_gauss_kronrod(f: impl Fn(f64) -> f64, a: f64, b: f64, tol: f64) 
         return 0.0;
     }
     let (v, e) = gk15(&f, a, b);
+    if e <= tol {
+        // One rule suffices (as the loop below would find first): no list of intervals.
+        return v;
+    }
     let mut parts = vec![(a, b, v, e)];
     while parts.len() < MAX_INTERVALS {
         let total_error: f64 = parts.iter().map(|p| p.3).sum();
@@ -255,6 +277,27 @@ mod tests {
         // Nearly singular: the 2-D integral tends to the same value.
         let q = disk_probability(mean, [[c + 1e-14, c], [c, c + 1e-14]], 0.1);
         assert!((q - exact).abs() < 1e-6, "{q} vs {exact}");
+    }
+
+    #[test]
+    fn dropped_tails_change_an_interval_by_less_than_1e_17() {
+        // Against the difference of the full CDFs (smaller tails subtracted), over ends from
+        // deep in one tail to deep in the other.
+        let full = |zl: f64, zh: f64| {
+            if zl > 0.0 {
+                normal_cdf(-zl) - normal_cdf(-zh)
+            } else {
+                normal_cdf(zh) - normal_cdf(zl)
+            }
+        };
+        for i in 0..=120 {
+            for j in i..=120 {
+                let (zl, zh) = (-15.0 + 0.25 * i as f64, -15.0 + 0.25 * j as f64);
+                let p = normal_interval(0.0, 1.0, zl, zh);
+                let want = if zh <= zl { 0.0 } else { full(zl, zh) };
+                assert!((p - want).abs() < 1e-17, "[{zl}, {zh}]: {p} vs {want}");
+            }
+        }
     }
 
     #[test]
