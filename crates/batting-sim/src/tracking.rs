@@ -564,7 +564,9 @@ pub fn simulate_dynamics(
     let mut switches = command.switches();
     switches.sort_by(|a, b| a.total_cmp(b));
     for k in 0..=steps {
-        let (tau0, sat) = control(t, q, w, &JointTrig::new(q));
+        // The sample's trigonometry is also the first RK4 stage's (the same state).
+        let trig0 = JointTrig::new(q);
+        let (tau0, sat) = control(t, q, w, &trig0);
         theta.push(q);
         theta_dot.push(w);
         torque.push(tau0);
@@ -577,18 +579,18 @@ pub fn simulate_dynamics(
         // RK4 on (θ, θ̇) with the controller evaluated at every stage (continuous control).
         // A step that contains an acceleration switch of the reference is split there, so that
         // each RK4 sub-step integrates a smooth right-hand side.
-        let f = |t: f64, q: [f64; 2], w: [f64; 2]| -> ([f64; 2], [f64; 2]) {
-            let trig = JointTrig::new(q);
-            let (tau, _) = control(t, q, w, &trig);
-            (w, accel(w, tau, &trig))
+        let f_with = |t: f64, q: [f64; 2], w: [f64; 2], trig: &JointTrig| {
+            let (tau, _) = control(t, q, w, trig);
+            (w, accel(w, tau, trig))
         };
+        let f = |t: f64, q: [f64; 2], w: [f64; 2]| f_with(t, q, w, &JointTrig::new(q));
         let axpy = |q: [f64; 2], d: [f64; 2], s: f64| [q[0] + d[0] * s, q[1] + d[1] * s];
         // The end stages are evaluated a hair inside the sub-step, so that at a switch each
         // side sees its own phase of the reference (swing_state is right-continuous only in
         // the coasting phase); a shift of 10⁻⁹ of a step changes nothing else measurably.
-        let rk4 = |t: f64, q: &mut [f64; 2], w: &mut [f64; 2], h: f64| {
+        let rk4 = |t: f64, q: &mut [f64; 2], w: &mut [f64; 2], h: f64, trig: &JointTrig| {
             let inside = h * 1e-9;
-            let (k1q, k1w) = f(t + inside, *q, *w);
+            let (k1q, k1w) = f_with(t + inside, *q, *w, trig);
             let (k2q, k2w) = f(t + h / 2.0, axpy(*q, k1q, h / 2.0), axpy(*w, k1w, h / 2.0));
             let (k3q, k3w) = f(t + h / 2.0, axpy(*q, k2q, h / 2.0), axpy(*w, k2w, h / 2.0));
             let (k4q, k4w) = f(t + h - inside, axpy(*q, k3q, h), axpy(*w, k3w, h));
@@ -602,8 +604,10 @@ pub fn simulate_dynamics(
         // a per-step allocation.
         let cuts = switches.iter().copied().filter(|&c| c > t && c < t_next);
         let mut t0 = t;
+        let mut first = Some(trig0);
         for c in cuts.chain(std::iter::once(t_next)) {
-            rk4(t0, &mut q, &mut w, c - t0);
+            let trig = first.take().unwrap_or_else(|| JointTrig::new(q));
+            rk4(t0, &mut q, &mut w, c - t0, &trig);
             t0 = c;
         }
         t = command.start + (k + 1) as f64 * h;
