@@ -197,6 +197,22 @@ enum Pass {
     Never,
 }
 
+/// What the drag-free bound may be above the integrated flight's height without the scan
+/// misjudging it (m): the RK4 flights at [`AIM_STEP`] are accurate to far below a micrometre,
+/// and their chords between steps lie below the concave flight path.
+const AIM_DRAG_FREE_MARGIN: f64 = 1e-6;
+
+/// Height of the drag-free parabola from `release` at `speed` and `elevation` at
+/// `x = target_x` (m): an upper bound of the dragged flight's height there. Along the flight
+/// `d²y/dx² = −g / v_x²` with or without drag (the drag is along `v`, so it cancels from
+/// `a_y v_x − v_y a_x`), and the drag only slows `|v_x|`, so the dragged path bends down at
+/// least as fast from the same start and slope.
+fn drag_free_height(release: Vec2, speed: f64, elevation: f64, target_x: f64, gravity: f64) -> f64 {
+    let vx = -speed * elevation.cos();
+    let t = (target_x - release.x) / vx;
+    release.y + speed * elevation.sin() * t - 0.5 * gravity * t * t
+}
+
 /// The flight from `release` at `speed` and `elevation` until it passes `x = target_x`;
 /// stops early with [`Pass::Below`] once it is below `floor` (m) and not rising
 /// (`floor = −∞`: never early).
@@ -242,7 +258,13 @@ fn aim(release: Vec2, speed: f64, point: Vec2, drag: QuadraticDrag, gravity: f64
     let mut below = None;
     for k in 0..=count {
         let e = AIM_SCAN[0] + k as f64 * AIM_SCAN_STEP;
-        // The scan only asks whether the point is cleared: flights already below it stop.
+        // The scan only asks whether the point is cleared: a throw whose drag-free parabola
+        // passes below it is below it (see `drag_free_height`), and flights already below
+        // it stop.
+        if drag_free_height(release, speed, e, point.x, gravity) < point.y - AIM_DRAG_FREE_MARGIN {
+            below = Some(e);
+            continue;
+        }
         match height(e, point.y) {
             Pass::At(h) if h >= point.y => {
                 let Some(lo) = below else {
@@ -430,6 +452,23 @@ mod tests {
             below = Some(e);
         }
         best.1
+    }
+
+    #[test]
+    fn the_drag_free_parabola_bounds_the_dragged_flight_from_above() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(23);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.random::<f64>();
+        for _ in 0..200 {
+            let release = Vec2::new(u(3.0, 3.5), u(0.5, 1.0));
+            let (speed, e, x) = (u(4.0, 8.0), u(-1.0, 1.4), u(0.0, 1.0));
+            let drag = QuadraticDrag {
+                coefficient: u(0.0, 0.5),
+            };
+            let bound = drag_free_height(release, speed, e, x, 9.8);
+            if let Pass::At(h) = height_over(release, speed, e, x, f64::NEG_INFINITY, drag, 9.8) {
+                assert!(h <= bound + 1e-9, "{h} above the drag-free {bound}");
+            }
+        }
     }
 
     #[test]
