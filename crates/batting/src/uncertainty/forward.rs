@@ -39,38 +39,49 @@ pub struct V<D> {
 }
 
 impl<D: Real> V<D> {
+    #[inline]
     fn new(x: D, y: D) -> Self {
         V { x, y }
     }
+    #[inline]
     fn of(v: Vec2) -> Self {
         V::new(D::from(v.x), D::from(v.y))
     }
+    #[inline]
     fn unit(angle: D) -> Self {
         let (s, c) = angle.sin_cos();
         V::new(c, s)
     }
+    #[inline]
     fn dot(self, o: Self) -> D {
         self.x * o.x + self.y * o.y
     }
+    #[inline]
     fn cross(self, o: Self) -> D {
         self.x * o.y - self.y * o.x
     }
+    #[inline]
     fn perp(self) -> Self {
         V::new(-self.y, self.x)
     }
+    #[inline]
     fn norm(self) -> D {
         self.dot(self).sqrt()
     }
+    #[inline]
     fn add(self, o: Self) -> Self {
         V::new(self.x + o.x, self.y + o.y)
     }
+    #[inline]
     fn sub(self, o: Self) -> Self {
         V::new(self.x - o.x, self.y - o.y)
     }
+    #[inline]
     fn scale(self, s: D) -> Self {
         V::new(self.x * s, self.y * s)
     }
     /// `R(angle) self`.
+    #[inline]
     fn rotate(self, angle: D) -> Self {
         let (s, c) = angle.sin_cos();
         V::new(c * self.x - s * self.y, s * self.x + c * self.y)
@@ -221,6 +232,7 @@ struct Aero<D> {
 }
 
 impl<D: Real> Aero<D> {
+    #[inline]
     fn acceleration(&self, v: V<D>, omega: D) -> V<D> {
         let drag = v.scale(-(self.drag * v.norm()));
         let lift = v.perp().scale(self.magnus * omega);
