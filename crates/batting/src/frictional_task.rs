@@ -56,6 +56,9 @@ use crate::reach::ReachCache;
 use crate::task::{task_root_set, TaskRoot};
 use nalgebra::{Matrix2, Vector2};
 
+mod enclosure;
+use enclosure::{Bounder, Enclosure};
+
 /// Directions ψ sampled over their span: the curves are smooth between phase changes, and
 /// feasibility ends and energy minima are then refined inside the steps.
 pub const DIRECTION_SAMPLES: usize = 96;
@@ -75,16 +78,26 @@ const NARROW_ARC_FLOOR: f64 = 0.05;
 /// plan, ~45 golden-section steps from one ψ step.
 const NARROW_ARC_TOLERANCE: f64 = 1e-10;
 
+/// Width in ψ (rad) below which the branch-and-bound stops halving an interval it could not
+/// prove infeasible: an arc narrower than this moves `θ̇` by ~1e-7 rad/s, far below the arm's
+/// tracking, and each halving level costs ~3 evaluations only where a boundary is.
+pub const BRANCH_TOLERANCE: f64 = 1e-6;
+/// The most enclosures per pose: ~40 levels of halving around each of a few dozen arc ends;
+/// never reached in the tests; intervals left at the cap are reported unproven.
+pub const BRANCH_CAP: usize = 20_000;
+
 /// Sub-samples of each half-step searched for a margin peak: the margin is a minimum of
 /// constraints, with kinks and (where the swing's switching structure changes) jumps, so it
 /// need not be unimodal over a whole step.
 const NARROW_ARC_SUBSTEPS: usize = 16;
 
-/// A feasible arc between two infeasible samples.
+/// A feasible arc.
 #[derive(Debug, Clone, Copy)]
 struct NarrowArc {
     /// Its θ̇₁ range (rad/s).
     interval: Interval,
+    /// Its ψ range (rad).
+    psi: [f64; 2],
     /// Its least-energy point.
     optimum: CurvePoint,
 }
@@ -156,6 +169,47 @@ pub struct CurvePoint {
     pub margin: f64,
 }
 
+/// The ψ range of one feasible arc, or of one leaf the branch-and-bound left unproven.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArcSpan {
+    /// Root label ([`CurvePoint::root`]).
+    pub root: usize,
+    /// `[ψ_lo, ψ_hi]` (rad).
+    pub psi: [f64; 2],
+}
+
+/// What the arc search proved (module doc, "Why no feasible arc is missed").
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArcSearch {
+    /// Whether the branch-and-bound ran (the ballistic flight): then every feasible ψ lies in
+    /// a found arc or in an `unproven` leaf.
+    pub guaranteed: bool,
+    /// Leaves of width ≤ [`BRANCH_TOLERANCE`] (or left at [`BRANCH_CAP`]) where neither
+    /// infeasibility was proven nor a feasible point found.
+    pub unproven: Vec<ArcSpan>,
+    /// Enclosures evaluated.
+    pub boxes: usize,
+}
+
+/// The complement in `span` of the ψ ranges `found` (ascending): the gaps the branch-and-bound
+/// searches.
+fn gaps(span: (f64, f64), found: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut out = Vec::new();
+    let mut start = span.0;
+    let mut sorted = found.to_vec();
+    sorted.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    for [a, b] in sorted {
+        if a > start {
+            out.push([start, a]);
+        }
+        start = start.max(b);
+    }
+    if span.1 > start {
+        out.push([start, span.1]);
+    }
+    out
+}
+
 /// The frictional task condition at one pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrictionalSolution {
@@ -167,6 +221,10 @@ pub struct FrictionalSolution {
     pub has_roots: bool,
     /// Whether any root is within the joint-velocity limits.
     pub within_limits: bool,
+    /// The feasible arcs' ψ ranges, ascending.
+    pub arcs: Vec<ArcSpan>,
+    /// What the search proved.
+    pub search: ArcSearch,
 }
 
 /// The swing problem from `start` through one joint-velocity point (a flat velocity line
@@ -249,12 +307,15 @@ impl FrictionalPose<'_> {
         }
         let d_hat = d / speed;
         let (v0, w0) = self.before;
-        let roots: Vec<TaskRoot> = match self.flight.0 {
+        // Ballistic roots keep their label in the ascending order of all real roots (valid
+        // or not), as the enclosures ([`enclosure`]) label them.
+        let roots: Vec<(usize, TaskRoot)> = match self.flight.0 {
             FlightModel::Ballistic => task_root_set(v0, d_hat, self.q, self.gravity)
                 .as_slice()
                 .iter()
                 .copied()
-                .filter(TaskRoot::is_valid)
+                .enumerate()
+                .filter(|(_, r)| r.is_valid())
                 .collect(),
             model => {
                 let w = self.arm.velocity_limits;
@@ -275,6 +336,9 @@ impl FrictionalPose<'_> {
                     Some(cache) => cache.roots(&flight, rho_max * speed),
                     None => flight.roots(rho_max * speed),
                 }
+                .into_iter()
+                .enumerate()
+                .collect()
             }
         };
         let Some(j_inv) = self.jacobian.try_inverse() else {
@@ -282,7 +346,6 @@ impl FrictionalPose<'_> {
         };
         roots
             .into_iter()
-            .enumerate()
             .map(|(k, task)| {
                 let rho = task.speed_change / speed;
                 let v_b = self.object_point_velocity - u_hat * rho;
@@ -325,18 +388,31 @@ impl FrictionalPose<'_> {
 
     /// [`Self::solve`] with `n` direction steps.
     fn solve_sampled(&self, n: usize) -> FrictionalSolution {
+        self.solve_with(n, Bounder::new(self).as_ref())
+    }
+
+    /// [`Self::solve_sampled`] with the enclosures of `bounder` (the branch-and-bound of the
+    /// module doc), or the narrow-arc heuristic where there are none (drag flights).
+    fn solve_with(&self, n: usize, bounder: Option<&Bounder>) -> FrictionalSolution {
         let (lo, hi) = self.direction_span();
         let samples: Vec<Vec<CurvePoint>> = (0..=n)
             .map(|i| self.points(lo + (hi - lo) * i as f64 / n as f64))
             .collect();
-        let has_roots = samples.iter().any(|s| !s.is_empty());
-        let within_limits = samples.iter().flatten().any(|p| {
+        let mut has_roots = samples.iter().any(|s| !s.is_empty());
+        let mut within_limits = samples.iter().flatten().any(|p| {
             p.theta_dot[0].abs() <= self.arm.velocity_limits[0]
                 && p.theta_dot[1].abs() <= self.arm.velocity_limits[1]
         });
         let mut intervals = Vec::new();
+        let mut arcs = Vec::new();
+        let mut search = ArcSearch {
+            guaranteed: bounder.is_some(),
+            unproven: Vec::new(),
+            boxes: 0,
+        };
         let mut optimum: Option<CurvePoint> = None;
-        for root in 0..2 {
+        let mut found: [Vec<NarrowArc>; 2] = [Vec::new(), Vec::new()];
+        for (root, found) in found.iter_mut().enumerate() {
             let at = |i: usize| samples[i].iter().find(|p| p.root == root).copied();
             let mut i = 0;
             while i <= n {
@@ -355,36 +431,203 @@ impl FrictionalPose<'_> {
                     .chain((i..=k).filter_map(at))
                     .chain(std::iter::once(right))
                     .collect();
-                let lo1 = run
-                    .iter()
-                    .map(|p| p.theta_dot[0])
-                    .fold(f64::INFINITY, f64::min);
-                let hi1 = run
-                    .iter()
-                    .map(|p| p.theta_dot[0])
-                    .fold(f64::NEG_INFINITY, f64::max);
-                intervals.push(Interval { lo: lo1, hi: hi1 });
-                if let Some(best) = self.arc_minimum(&run, root) {
-                    if optimum.is_none_or(|o| best.energy < o.energy) {
-                        optimum = Some(best);
-                    }
-                }
+                found.push(self.arc_of(&run, root));
                 i = k + 1;
             }
-            for arc in self.narrow_arcs(&samples, root) {
-                intervals.push(arc.interval);
-                if optimum.is_none_or(|o| arc.optimum.energy < o.energy) {
-                    optimum = Some(arc.optimum);
+        }
+        let narrow: Vec<NarrowArc> = match bounder {
+            Some(b) => {
+                let spans = found
+                    .each_ref()
+                    .map(|f| f.iter().map(|a| a.psi).collect::<Vec<_>>());
+                self.gap_search(b, &spans, (lo, hi), &mut search)
+            }
+            None => (0..2)
+                .flat_map(|root| self.narrow_arcs(&samples, root))
+                .collect(),
+        };
+        for arc in found.into_iter().flatten().chain(narrow) {
+            intervals.push(arc.interval);
+            arcs.push(ArcSpan {
+                root: arc.optimum.root,
+                psi: arc.psi,
+            });
+            if optimum.is_none_or(|o| arc.optimum.energy < o.energy) {
+                optimum = Some(arc.optimum);
+            }
+        }
+        // An arc found between the samples has roots within the limits.
+        has_roots |= optimum.is_some();
+        within_limits |= optimum.is_some();
+        intervals.sort_by(|a, b| a.lo.total_cmp(&b.lo));
+        arcs.sort_by(|a, b| a.psi[0].total_cmp(&b.psi[0]));
+        if std::env::var("FRIC_BOXES").is_ok() {
+            eprintln!(
+                "BOXES {} unproven {} arcs {}",
+                search.boxes,
+                search.unproven.len(),
+                arcs.len()
+            );
+            if arcs.is_empty() {
+                let b = Bounder::new(self).unwrap();
+                for l in search.unproven.iter().take(3) {
+                    let m = 0.5 * (l.psi[0] + l.psi[1]);
+                    eprintln!(
+                        "  leaf {:?} root {} pts {:?} enc {:?} lims {:?}",
+                        l.psi,
+                        l.root,
+                        self.points(m)
+                            .iter()
+                            .map(|p| (p.root, p.theta_dot, p.margin, p.feasible))
+                            .collect::<Vec<_>>(),
+                        b.enclose(l.psi[0], l.psi[1]),
+                        self.arm.velocity_limits
+                    );
                 }
             }
         }
-        intervals.sort_by(|a, b| a.lo.total_cmp(&b.lo));
         FrictionalSolution {
             intervals,
             optimum,
             has_roots,
             within_limits,
+            arcs,
+            search,
         }
+    }
+
+    /// The arc of a feasible run (ψ-ordered points, its refined ends first and last): its θ̇₁
+    /// range, its ψ range and its least-energy point.
+    fn arc_of(&self, run: &[CurvePoint], root: usize) -> NarrowArc {
+        let lo1 = run
+            .iter()
+            .map(|p| p.theta_dot[0])
+            .fold(f64::INFINITY, f64::min);
+        let hi1 = run
+            .iter()
+            .map(|p| p.theta_dot[0])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let psi_lo = run.iter().map(|p| p.psi).fold(f64::INFINITY, f64::min);
+        let psi_hi = run.iter().map(|p| p.psi).fold(f64::NEG_INFINITY, f64::max);
+        NarrowArc {
+            interval: Interval { lo: lo1, hi: hi1 },
+            psi: [psi_lo, psi_hi],
+            optimum: self.arc_minimum(run, root).unwrap_or(run[0]),
+        }
+    }
+
+    /// The branch-and-bound over `span` less each root label's `found` arcs (ψ ranges; module
+    /// doc), both labels at once: each interval, split at the phase pieces, drops a label
+    /// where its enclosure proves it holds no feasible point, else the label's middle point is
+    /// evaluated (a feasible one starts a new arc, its ends bisected towards the interval's),
+    /// else the interval is halved, down to [`BRANCH_TOLERANCE`]; unproven leaves are recorded
+    /// in `search`.
+    fn gap_search(
+        &self,
+        bounder: &Bounder,
+        found: &[Vec<[f64; 2]>; 2],
+        span: (f64, f64),
+        search: &mut ArcSearch,
+    ) -> Vec<NarrowArc> {
+        // Elementary intervals between all arc ends and piece boundaries, each with the labels
+        // (bit mask) it is a gap of.
+        let label_gaps = found.each_ref().map(|f| gaps(span, f));
+        let mut cuts: Vec<f64> = vec![span.0, span.1];
+        cuts.extend(label_gaps.iter().flatten().flatten());
+        cuts.extend(bounder.boundaries(span.0, span.1));
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        let mut stack: Vec<([f64; 2], u8)> = Vec::new();
+        for w in cuts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let mid = 0.5 * (a + b);
+            let mask = (0..2)
+                .filter(|&r| label_gaps[r].iter().any(|g| g[0] <= mid && mid <= g[1]))
+                .fold(0u8, |m, r| m | (1 << r));
+            if mask != 0 && b > a {
+                stack.push(([a, b], mask));
+            }
+        }
+        let mut arcs = Vec::new();
+        while let Some(([a, b], mut mask)) = stack.pop() {
+            let labels = |mask: u8| (0..2).filter(move |r| mask & (1 << r) != 0);
+            if search.boxes >= BRANCH_CAP {
+                for root in labels(mask) {
+                    search.unproven.push(ArcSpan { root, psi: [a, b] });
+                }
+                continue;
+            }
+            search.boxes += 1;
+            let boxes = bounder.enclose(a, b);
+            for root in labels(mask) {
+                let excluded = match boxes[root] {
+                    Enclosure::Absent => true,
+                    Enclosure::Joint(w) => bounder.swing_excluded(w),
+                };
+                if excluded {
+                    mask &= !(1 << root);
+                }
+            }
+            if mask == 0 {
+                continue;
+            }
+            let mid = 0.5 * (a + b);
+            for p in self.points(mid) {
+                if mask & (1 << p.root) == 0 || !p.feasible {
+                    continue;
+                }
+                let left = self.feasibility_end(p, a);
+                let right = self.feasibility_end(p, b);
+                let arc = self.arc_of(&[left, p, right], p.root);
+                let bit = 1 << p.root;
+                if arc.psi[0] > a {
+                    stack.push(([a, arc.psi[0]], bit));
+                }
+                if arc.psi[1] < b {
+                    stack.push(([arc.psi[1], b], bit));
+                }
+                arcs.push(arc);
+                mask &= !bit;
+            }
+            // The labels left are infeasible at the middle: halve.
+            if mask == 0 {
+                continue;
+            }
+            if b - a <= BRANCH_TOLERANCE || mid <= a || mid >= b {
+                for root in labels(mask) {
+                    search.unproven.push(ArcSpan { root, psi: [a, b] });
+                }
+                continue;
+            }
+            stack.push(([mid, b], mask));
+            stack.push(([a, mid], mask));
+        }
+        arcs
+    }
+
+    /// The last feasible point from feasible `inside` towards ψ = `toward`: bisection in ψ;
+    /// the point at `toward` itself if that is feasible.
+    fn feasibility_end(&self, inside: CurvePoint, toward: f64) -> CurvePoint {
+        let root = inside.root;
+        if let Some(p) = self.point(toward, root).filter(|p| p.feasible) {
+            return p;
+        }
+        let sign = if inside.psi < toward { 1.0 } else { -1.0 };
+        let g = |psi: f64| {
+            let v = if self.point(psi, root).is_some_and(|p| p.feasible) {
+                1.0
+            } else {
+                -1.0
+            };
+            v * sign
+        };
+        let psi = bisect(g, inside.psi.min(toward), inside.psi.max(toward));
+        for probe in [psi, psi - sign * DIRECTION_TOLERANCE] {
+            if let Some(p) = self.point(probe, root).filter(|p| p.feasible) {
+                return p;
+            }
+        }
+        inside
     }
 
     /// Feasible arcs lying wholly between two infeasible samples (module doc): at every local
@@ -447,19 +690,7 @@ impl FrictionalPose<'_> {
                     right.and_then(at)
                 };
                 let run = [self.arc_end(top, before), top, self.arc_end(top, after)];
-                let lo1 = run
-                    .iter()
-                    .map(|p| p.theta_dot[0])
-                    .fold(f64::INFINITY, f64::min);
-                let hi1 = run
-                    .iter()
-                    .map(|p| p.theta_dot[0])
-                    .fold(f64::NEG_INFINITY, f64::max);
-                let optimum = self.arc_minimum(&run, root).unwrap_or(top);
-                arcs.push(NarrowArc {
-                    interval: Interval { lo: lo1, hi: hi1 },
-                    optimum,
-                });
+                arcs.push(self.arc_of(&run, root));
             }
         }
         arcs
@@ -661,61 +892,298 @@ mod tests {
         assert!(checked > 100);
     }
 
-    #[test]
-    fn every_feasible_point_of_a_dense_scan_lies_in_a_found_arc() {
-        // Coarse sampling (8 steps) makes arcs narrower than a step common; a dense scan of
-        // 20 000 directions is the independent check. The arm starts at rest near the pose
-        // (offsets `d`, rad) so that some joint velocities are feasible.
-        let arm = ArmParams {
-            velocity_limits: [30.0, 40.0],
-            ..ArmParams::default()
+    /// A pose of the Fig. 7 impact with the throw's velocity scaled by `k` and turned by
+    /// `turn` (rad), the arm starting at rest `d` (rad) from the hit pose, `τ` seconds before it.
+    fn varied<'a>(
+        arm: &'a ArmParams,
+        mu: f64,
+        k: f64,
+        turn: f64,
+        d: [f64; 2],
+    ) -> FrictionalPose<'a> {
+        let base = pose(arm, mu);
+        let v = crate::math::rotation(turn) * base.before.0 * k;
+        let object = ImpactObject {
+            mass: base.mass_inertia.0,
+            inertia: base.mass_inertia.1,
+            position: Vec2::new(0.55, 0.58275),
+            velocity: v,
+            angular_velocity: base.before.1,
         };
-        let (mut checked, mut between) = (0, 0);
-        for mu in [0.1, 0.3, 0.6] {
-            for (time, d) in [
-                (0.45, [0.05, -2.0]),
-                (0.45, [0.05, -2.5]),
-                (0.45, [0.1, -2.0]),
-                (0.45, [0.02, -2.0]),
-                (0.45, [-0.05, -2.0]),
-                (0.45, [0.1, -1.5]),
-            ] {
-                let base = pose(&arm, mu);
+        let p = object.position + base.r_o;
+        FrictionalPose {
+            object_point_velocity: object.point_velocity(p),
+            before: (v, base.before.1),
+            start: ArmStart::at_rest([base.theta[0] - d[0], base.theta[1] - d[1]], 0.0),
+            ..base
+        }
+    }
+
+    /// A deterministic uniform sequence in [0, 1) (no `rand` in this crate).
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn the_closed_form_impulse_per_piece_is_the_trace() {
+        // Every phase piece's closed form (enclosure module doc) against the trace itself.
+        let arm = ArmParams::default();
+        let mut pieces = std::collections::HashSet::new();
+        for mu in [0.05, 0.1, 0.3, 0.6, 1.0, 2.0] {
+            for e in [0.0, 0.5, 0.8, 1.0] {
                 let fp = FrictionalPose {
-                    time_available: time,
-                    start: ArmStart::at_rest([base.theta[0] - d[0], base.theta[1] - d[1]], 0.0),
-                    ..base
+                    restitution_friction: (e, mu),
+                    ..pose(&arm, mu)
                 };
-                let coarse = 8;
-                let sol = fp.solve_sampled(coarse);
-                let (lo, hi) = fp.direction_span();
-                let step = (hi - lo) / coarse as f64;
-                for i in 0..=20_000 {
-                    let psi = lo + (hi - lo) * f64::from(i) / 20_000.0;
-                    for p in fp.points(psi).into_iter().filter(|p| p.feasible) {
-                        checked += 1;
-                        let k = (((psi - lo) / step).floor() as usize).min(coarse - 1);
-                        let sample = |j: usize| {
-                            fp.point(lo + step * j as f64, p.root)
-                                .is_some_and(|s| s.feasible)
-                        };
-                        if !sample(k) && !sample(k + 1) {
-                            between += 1;
+                let b = Bounder::new(&fp).unwrap();
+                for i in 1..4000 {
+                    let psi = -1.55 + 3.1 * f64::from(i) / 4000.0;
+                    let trace =
+                        frictional_impulse(&fp.mobility, fp.normal, fp.direction(psi), e, mu);
+                    let closed = b.impulse_at(psi);
+                    match (trace, closed) {
+                        (Some(t), Some((pn, pt))) => {
+                            let scale = t.normal_impulse.abs().max(1e-3);
+                            assert!(
+                                (t.normal_impulse - pn).abs() < 1e-9 * scale
+                                    && (t.tangential_impulse - pt).abs() < 1e-9 * scale,
+                                "μ = {mu}, e = {e}, ψ = {psi}: trace ({}, {}) closed ({pn}, {pt})",
+                                t.normal_impulse,
+                                t.tangential_impulse
+                            );
+                            pieces.insert((t.final_contact, psi > 0.0));
                         }
-                        let t1 = p.theta_dot[0];
-                        let inside = sol
-                            .intervals
-                            .iter()
-                            .any(|r| r.lo - 1e-6 <= t1 && t1 <= r.hi + 1e-6);
-                        assert!(inside, "μ = {mu}, τ = {time}: feasible ψ = {psi} missed");
+                        (None, None) => {}
+                        (t, c) => panic!("μ = {mu}, e = {e}, ψ = {psi}: {t:?} vs {c:?}"),
                     }
                 }
             }
         }
-        eprintln!("checked {checked}, between infeasible samples {between}");
+        // Slide, stick and reversal on both sides were all compared.
+        assert!(pieces.len() >= 5, "{pieces:?}");
+    }
+
+    #[test]
+    fn enclosures_hold_every_point_of_their_interval() {
+        // Random ψ intervals of random widths inside one phase piece: every root's θ̇ at 50 ψ
+        // inside lies in its label's box, and a box proven infeasible holds no feasible point.
+        let arm = ArmParams {
+            velocity_limits: [30.0, 40.0],
+            ..ArmParams::default()
+        };
+        let mut state = 7;
+        let (mut checked, mut excluded) = (0, 0);
+        for mu in [0.1, 0.35, 0.8] {
+            for d in [[0.05, -2.0], [0.1, -1.5], [-0.05, -2.0]] {
+                let fp = varied(&arm, mu, 1.0, 0.0, d);
+                let b = Bounder::new(&fp).unwrap();
+                let (lo, hi) = fp.direction_span();
+                for _ in 0..300 {
+                    let width = (hi - lo) * 10f64.powf(-4.0 * lcg(&mut state));
+                    let a = lo + (hi - lo - width) * lcg(&mut state);
+                    let cuts = b.boundaries(a, a + width);
+                    let bb = cuts.first().copied().unwrap_or(a + width);
+                    let boxes = b.enclose(a, bb);
+                    for root in 0..2 {
+                        let proven = match boxes[root] {
+                            Enclosure::Absent => true,
+                            Enclosure::Joint(w) => b.swing_excluded(w),
+                        };
+                        excluded += usize::from(proven);
+                        for j in 0..=50 {
+                            let psi = a + (bb - a) * f64::from(j) / 50.0;
+                            let Some(p) = fp.point(psi, root) else {
+                                continue;
+                            };
+                            // Beyond the speed limits (ρ > ρ_max) enclosures are cut off.
+                            let lim = arm.velocity_limits;
+                            if p.theta_dot[0].abs() > lim[0] || p.theta_dot[1].abs() > lim[1] {
+                                continue;
+                            }
+                            checked += 1;
+                            assert!(
+                                !(proven && p.feasible),
+                                "μ = {mu}: feasible ψ = {psi} excluded"
+                            );
+                            let Enclosure::Joint(w) = boxes[root] else {
+                                panic!("μ = {mu}: root {root} at ψ = {psi} but enclosure absent");
+                            };
+                            for k in 0..2 {
+                                let x = p.theta_dot[k];
+                                let slack = 1e-9 * x.abs().max(1.0);
+                                assert!(
+                                    w[k].lo - slack <= x && x <= w[k].hi + slack,
+                                    "μ = {mu}: θ̇{k} = {x} outside {:?} on [{a}, {bb}]",
+                                    w[k]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000 && excluded > 100, "{checked} {excluded}");
+    }
+
+    /// Unproven leaves this many tolerances from an arc's end count as its edge: interval
+    /// overestimation next to a boundary crossing leaves a few leaves there undecided.
+    const ARC_END_LEAVES: f64 = 20.0;
+
+    #[test]
+    fn every_feasible_point_of_a_dense_scan_lies_in_a_found_arc() {
+        // Coarse sampling (8 steps) makes arcs narrower than a step common; a dense scan of
+        // 20 000 directions is the independent check, over frictions, throws (the Fig. 7
+        // throw's speed scaled and turned) and starts at rest near the pose (offsets `d`, rad)
+        // chosen so that some joint velocities are feasible. Each feasible scanned ψ must lie
+        // in a found arc of its root (or an unproven leaf, of which there must be few), and
+        // its θ̇₁ in a found interval.
+        let arm = ArmParams {
+            velocity_limits: [30.0, 40.0],
+            ..ArmParams::default()
+        };
+        let (mut checked, mut between, mut unproven, mut isolated, mut boxes) = (0, 0, 0, 0, 0);
+        for mu in [0.05, 0.1, 0.2, 0.35, 0.6, 1.0] {
+            for (k, turn) in [(1.0, 0.0), (0.7, 0.2), (1.3, -0.15)] {
+                for d in [
+                    [0.05, -2.0],
+                    [0.05, -2.5],
+                    [0.1, -2.0],
+                    [0.02, -2.0],
+                    [-0.05, -2.0],
+                    [0.1, -1.5],
+                ] {
+                    let fp = varied(&arm, mu, k, turn, d);
+                    let coarse = 8;
+                    let sol = fp.solve_sampled(coarse);
+                    assert!(sol.search.guaranteed);
+                    // Leaves at a found arc's end are where the arc's edge is; the others
+                    // are tangencies the enclosures could not decide.
+                    let at_arc_end = |l: &ArcSpan| {
+                        sol.arcs.iter().any(|a| {
+                            let near = ARC_END_LEAVES * BRANCH_TOLERANCE;
+                            a.root == l.root
+                                && ((a.psi[0] - l.psi[1]).abs() <= near
+                                    || (l.psi[0] - a.psi[1]).abs() <= near)
+                        })
+                    };
+                    unproven += sol.search.unproven.len();
+                    isolated += sol
+                        .search
+                        .unproven
+                        .iter()
+                        .filter(|l| !at_arc_end(l))
+                        .count();
+                    boxes += sol.search.boxes;
+                    let (lo, hi) = fp.direction_span();
+                    let step = (hi - lo) / coarse as f64;
+                    for i in 0..=20_000 {
+                        let psi = lo + (hi - lo) * f64::from(i) / 20_000.0;
+                        for p in fp.points(psi).into_iter().filter(|p| p.feasible) {
+                            checked += 1;
+                            let j = (((psi - lo) / step).floor() as usize).min(coarse - 1);
+                            let sample = |j: usize| {
+                                fp.point(lo + step * j as f64, p.root)
+                                    .is_some_and(|s| s.feasible)
+                            };
+                            if !sample(j) && !sample(j + 1) {
+                                between += 1;
+                            }
+                            let covers = |s: &ArcSpan| {
+                                s.root == p.root && s.psi[0] <= psi && psi <= s.psi[1]
+                            };
+                            let in_arc = sol.arcs.iter().any(covers)
+                                || sol.search.unproven.iter().any(covers);
+                            assert!(
+                                in_arc,
+                                "μ = {mu}, k = {k}, d = {d:?}: feasible ψ = {psi} missed"
+                            );
+                            let t1 = p.theta_dot[0];
+                            let inside = sol
+                                .intervals
+                                .iter()
+                                .any(|r| r.lo - 1e-6 <= t1 && t1 <= r.hi + 1e-6);
+                            assert!(
+                                inside,
+                                "μ = {mu}, k = {k}, d = {d:?}: θ̇₁ = {t1} at ψ = {psi} missed"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "checked {checked}, between infeasible samples {between}, unproven leaves {unproven} \
+             ({isolated} not at an arc end), boxes {boxes}"
+        );
         assert!(
             between > 0,
             "no arc between infeasible samples: the test checks nothing new"
         );
+        assert!(
+            isolated == 0,
+            "{isolated} unproven leaves away from any arc end"
+        );
+    }
+
+    #[test]
+    fn a_random_sweep_finds_every_feasible_point_even_where_the_heuristic_missed() {
+        // 3000 random throws, frictions, starts and times, sampled with only 2-3 ψ steps so
+        // that arcs fall between samples: every feasible point of a 5000-direction scan lies
+        // in a found arc (or an unproven leaf). The margin-peak heuristic of the drag flights
+        // ([`FrictionalPose::narrow_arcs`]) on the same samples misses some: the sweep fails
+        // if the branch-and-bound is replaced by it.
+        let arm = ArmParams {
+            velocity_limits: [30.0, 40.0],
+            ..ArmParams::default()
+        };
+        let mut state = 11;
+        let (mut feasible, mut heuristic_misses, mut cases_with_arcs) = (0, 0, 0);
+        for case in 0..3000 {
+            let mu = 0.05 + lcg(&mut state);
+            let k = 0.6 + 0.8 * lcg(&mut state);
+            let turn = -0.3 + 0.6 * lcg(&mut state);
+            let d = [-0.1 + 0.25 * lcg(&mut state), -1.2 - 1.5 * lcg(&mut state)];
+            let time = 0.3 + 0.3 * lcg(&mut state);
+            let coarse = 2 + case % 2;
+            let fp = FrictionalPose {
+                time_available: time,
+                ..varied(&arm, mu, k, turn, d)
+            };
+            let (lo, hi) = fp.direction_span();
+            let scan: Vec<CurvePoint> = (0..=5000)
+                .flat_map(|i| fp.points(lo + (hi - lo) * f64::from(i) / 5000.0))
+                .filter(|p| p.feasible)
+                .collect();
+            if scan.is_empty() {
+                continue;
+            }
+            cases_with_arcs += 1;
+            let covers = |sol: &FrictionalSolution, p: &CurvePoint| {
+                sol.arcs
+                    .iter()
+                    .chain(&sol.search.unproven)
+                    .any(|s| s.root == p.root && s.psi[0] <= p.psi && p.psi <= s.psi[1])
+            };
+            let sol = fp.solve_sampled(coarse);
+            let heuristic = fp.solve_with(coarse, None);
+            for p in &scan {
+                feasible += 1;
+                assert!(
+                    covers(&sol, p),
+                    "case {case}: μ = {mu}, k = {k}, turn = {turn}, d = {d:?}, τ = {time}: \
+                     feasible ψ = {} missed",
+                    p.psi
+                );
+                heuristic_misses += usize::from(!covers(&heuristic, p));
+            }
+        }
+        eprintln!(
+            "{cases_with_arcs} cases with feasible points, {feasible} points, \
+             the heuristic misses {heuristic_misses}"
+        );
+        assert!(cases_with_arcs > 50 && heuristic_misses > 0);
     }
 }
