@@ -24,19 +24,43 @@
 //! the ends of the feasible arcs are located numerically (bisection in ψ between samples of
 //! opposite feasibility).
 //!
-//! **How arcs narrower than a ψ step are bracketed.** Each point carries its margin, the least
-//! swing-constraint slack (`≥ 0` where feasible). At every infeasible sample whose margin is
-//! a local maximum of the sampled margins (neighbours infeasible), and whose margin plus three
+//! **Why no feasible arc is missed (ballistic flight).** Runs of feasible samples give arcs
+//! whose ends are bisected; everything else is searched by a branch-and-bound over ψ that
+//! *proves* it infeasible ([`enclosure`]). The impulse per unit `|u|` has a closed form on
+//! each phase piece (slide throughout; slip stopping in compression; slip stopping in
+//! restitution; each side of ψ = 0), whose ends are at `ψ = 0, ±atan k₁, ±atan k₂` with
+//! `k₁, k₂` from `W`, μ and e alone; so ψ is first cut there. On an interval of one piece,
+//! interval arithmetic (outward-rounded) encloses `I₁(ψ)`, the task quadratic's roots in `ρ`
+//! (per label: the ascending order of the real roots), kept to `0 < ρ ≤ ρ_max` and to a
+//! forward flight, and so `θ̇(ψ) = J⁻¹(v_o⁻ − ρ û)` in a box; where the chain is smooth on
+//! the whole interval the box is met with the mean-value form `θ̇(m) + θ̇′(Ψ)(Ψ − m)` (the
+//! derivative by forward differentiation in interval arithmetic), which is what makes the
+//! boxes tight near a boundary. A label is dropped from the interval when its box is empty
+//! or some swing constraint ([`crate::motion::SwingProblem`]'s slacks, in interval
+//! arithmetic) is negative on the whole box; otherwise the middle is evaluated, and a
+//! feasible middle starts a new arc (its ends bisected, the rest of the interval searched
+//! on); otherwise the interval is halved. **Guarantee:** every feasible ψ, for every root,
+//! lies in a found arc or in an unproven leaf of width ≤ [`BRANCH_TOLERANCE`] (reported in
+//! [`FrictionalSolution::search`]), up to the rounding of the pose's `f64` constants and of
+//! libm's `sin`/`cos` (widened by a few ulps), and the trace's stick tolerance within 1e-12 of
+//! ψ = 0; at most [`BRANCH_CAP`] enclosures per pose, intervals left at the cap reported
+//! unproven. Leaves stay unproven only where the curve touches the feasible set's boundary:
+//! at the ends of found arcs, and at tangencies (where the margin's maximum is within the
+//! enclosure's width of zero). Found arcs may over-claim: a bisected end can jump an
+//! infeasible gap inside a step, and an arc's θ̇₁ interval is the hull of its sampled and
+//! end points. The unit tests check the closed-form impulse against the trace, the boxes
+//! against points, and the coverage against dense scans (a random sweep where the older
+//! margin-peak heuristic misses arcs).
+//!
+//! **Drag flights** have no closed-form roots to enclose: there arcs narrower than a ψ step
+//! are searched by a heuristic, not a proof. At every infeasible sample whose margin is a
+//! local maximum of the sampled margins (neighbours infeasible), and whose margin plus three
 //! times the sampled rise towards it (at least 5 % of its size) reaches zero, each half-step
 //! beside it is sub-sampled 16 times and the best sub-sample refined by golden section; a
-//! feasible peak is an arc, its ends bisected towards the nearest infeasible samples. What can
-//! still be missed, precisely: an arc at a sampled-margin local maximum whose margin rises
-//! more than that bound inside the step; an arc between two samples neither of which is a
-//! sampled local maximum (the margin rises, peaks, dips and rises again within one step);
-//! and an arc narrower than 1/16 of a half step whose peak the sub-samples' golden section
-//! does not bracket (the margin jumps where the swing's switching structure changes, so it is
-//! not unimodal). The unit test checks this against a dense 20 000-direction scan with 8
-//! coarse steps.
+//! feasible peak is an arc, its ends bisected towards the nearest infeasible samples. It can
+//! miss an arc whose margin rises more than that bound inside the step, an arc between two
+//! samples neither of which is a sampled local maximum, and an arc narrower than 1/16 of a
+//! half step whose peak the golden section does not bracket.
 //!
 //! ψ is sampled over the directions the arm can produce at all: the angular span of the
 //! parallelogram `v_o⁻ − J [−ω₁, ω₁] × [−ω₂, ω₂]` seen from `u = 0`.
@@ -79,8 +103,9 @@ const NARROW_ARC_FLOOR: f64 = 0.05;
 const NARROW_ARC_TOLERANCE: f64 = 1e-10;
 
 /// Width in ψ (rad) below which the branch-and-bound stops halving an interval it could not
-/// prove infeasible: an arc narrower than this moves `θ̇` by ~1e-7 rad/s, far below the arm's
-/// tracking, and each halving level costs ~3 evaluations only where a boundary is.
+/// prove infeasible: an arc narrower than this moves `θ̇` by ~2e-5 rad/s (|dθ̇/dψ| ~ 20 rad/s
+/// per rad), far below the arm's tracking; each factor 100 finer costs ~7 halvings wherever
+/// the proof fails (arc ends, tangencies): 1e-8 costs ~20 % more instructions per plan.
 pub const BRANCH_TOLERANCE: f64 = 1e-6;
 /// The most enclosures per pose: ~40 levels of halving around each of a few dozen arc ends;
 /// never reached in the tests; intervals left at the cap are reported unproven.
@@ -461,31 +486,6 @@ impl FrictionalPose<'_> {
         within_limits |= optimum.is_some();
         intervals.sort_by(|a, b| a.lo.total_cmp(&b.lo));
         arcs.sort_by(|a, b| a.psi[0].total_cmp(&b.psi[0]));
-        if std::env::var("FRIC_BOXES").is_ok() {
-            eprintln!(
-                "BOXES {} unproven {} arcs {}",
-                search.boxes,
-                search.unproven.len(),
-                arcs.len()
-            );
-            if arcs.is_empty() {
-                let b = Bounder::new(self).unwrap();
-                for l in search.unproven.iter().take(3) {
-                    let m = 0.5 * (l.psi[0] + l.psi[1]);
-                    eprintln!(
-                        "  leaf {:?} root {} pts {:?} enc {:?} lims {:?}",
-                        l.psi,
-                        l.root,
-                        self.points(m)
-                            .iter()
-                            .map(|p| (p.root, p.theta_dot, p.margin, p.feasible))
-                            .collect::<Vec<_>>(),
-                        b.enclose(l.psi[0], l.psi[1]),
-                        self.arm.velocity_limits
-                    );
-                }
-            }
-        }
         FrictionalSolution {
             intervals,
             optimum,
@@ -558,7 +558,7 @@ impl FrictionalPose<'_> {
                 continue;
             }
             search.boxes += 1;
-            let boxes = bounder.enclose(a, b);
+            let boxes = bounder.refine(a, b, bounder.enclose(a, b));
             for root in labels(mask) {
                 let excluded = match boxes[root] {
                     Enclosure::Absent => true,
@@ -986,7 +986,7 @@ mod tests {
                     let a = lo + (hi - lo - width) * lcg(&mut state);
                     let cuts = b.boundaries(a, a + width);
                     let bb = cuts.first().copied().unwrap_or(a + width);
-                    let boxes = b.enclose(a, bb);
+                    let boxes = b.refine(a, bb, b.enclose(a, bb));
                     for root in 0..2 {
                         let proven = match boxes[root] {
                             Enclosure::Absent => true,

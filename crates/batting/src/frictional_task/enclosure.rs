@@ -81,10 +81,12 @@ impl Iv {
         r
     }
 
+    #[inline(always)]
     fn add(self, o: Iv) -> Iv {
         Iv::outward(self.lo + o.lo, self.hi + o.hi)
     }
 
+    #[inline(always)]
     fn sub(self, o: Iv) -> Iv {
         Iv::outward(self.lo - o.hi, self.hi - o.lo)
     }
@@ -96,19 +98,19 @@ impl Iv {
         }
     }
 
+    #[inline(always)]
     fn mul(self, o: Iv) -> Iv {
-        let p = [
+        let (a, b, c, d) = (
             self.lo * o.lo,
             self.lo * o.hi,
             self.hi * o.lo,
             self.hi * o.hi,
-        ];
-        if p.iter().any(|x| x.is_nan()) {
+        );
+        // A NaN product (0·∞) makes the sum NaN; `min`/`max` would skip it.
+        if (a + b + c + d).is_nan() && [a, b, c, d].iter().any(|x| x.is_nan()) {
             return ENTIRE;
         }
-        let lo = p.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Iv::outward(lo, hi)
+        Iv::outward(a.min(b).min(c.min(d)), a.max(b).max(c.max(d)))
     }
 
     /// Times an exact constant.
@@ -204,6 +206,152 @@ fn cos_sin(a: f64, b: f64) -> (Iv, Iv) {
     }
     .widen(TRIG_ULPS);
     (cos, sin)
+}
+
+/// The arithmetic the impulse and root formulas run in: intervals ([`Iv`]) for the
+/// enclosure of the values, [`Dv`] for the enclosure of their derivatives in ψ as well.
+trait Arith: Copy {
+    fn entire() -> Self;
+    fn plus(self, o: Self) -> Self;
+    fn minus(self, o: Self) -> Self;
+    fn times(self, o: Self) -> Self;
+    fn times_k(self, k: f64) -> Self;
+    fn inverse(self) -> Self;
+    fn squared(self) -> Self;
+    fn root(self) -> Option<Self>;
+    /// Clip the value at zero where the exact quantity is known to be non-negative.
+    fn clip0(self) -> Self;
+    /// The hull with the constant `x` (not smooth: a derivative becomes unknown).
+    fn with_point(self, x: f64) -> Self;
+    fn value(self) -> Iv;
+    /// Plus a constant (no derivative).
+    fn plus_constant(self, c: Iv) -> Self;
+}
+
+impl Arith for Iv {
+    fn entire() -> Self {
+        ENTIRE
+    }
+    fn plus(self, o: Self) -> Self {
+        self.add(o)
+    }
+    fn minus(self, o: Self) -> Self {
+        self.sub(o)
+    }
+    fn times(self, o: Self) -> Self {
+        self.mul(o)
+    }
+    fn times_k(self, k: f64) -> Self {
+        self.scale(k)
+    }
+    fn inverse(self) -> Self {
+        self.recip()
+    }
+    fn squared(self) -> Self {
+        self.sq()
+    }
+    fn root(self) -> Option<Self> {
+        self.sqrt()
+    }
+    fn clip0(self) -> Self {
+        self.max0()
+    }
+    fn with_point(self, x: f64) -> Self {
+        self.hull(Iv::point(x))
+    }
+    fn value(self) -> Iv {
+        self
+    }
+    fn plus_constant(self, c: Iv) -> Self {
+        self.add(c)
+    }
+}
+
+/// A function of ψ over an interval: enclosures of its values and of its derivative `d/dψ`
+/// (forward-mode differentiation in interval arithmetic), for the mean-value form
+/// `f(ψ) ∈ f(m) + f′(Ψ)(Ψ − m)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dv {
+    /// Values.
+    v: Iv,
+    /// Derivatives in ψ.
+    d: Iv,
+}
+
+impl Arith for Dv {
+    fn entire() -> Self {
+        Dv {
+            v: ENTIRE,
+            d: ENTIRE,
+        }
+    }
+    fn plus(self, o: Self) -> Self {
+        Dv {
+            v: self.v.add(o.v),
+            d: self.d.add(o.d),
+        }
+    }
+    fn minus(self, o: Self) -> Self {
+        Dv {
+            v: self.v.sub(o.v),
+            d: self.d.sub(o.d),
+        }
+    }
+    fn times(self, o: Self) -> Self {
+        Dv {
+            v: self.v.mul(o.v),
+            d: self.d.mul(o.v).add(self.v.mul(o.d)),
+        }
+    }
+    fn times_k(self, k: f64) -> Self {
+        Dv {
+            v: self.v.scale(k),
+            d: self.d.scale(k),
+        }
+    }
+    fn inverse(self) -> Self {
+        let r = self.v.recip();
+        Dv {
+            v: r,
+            d: self.d.neg().mul(r.sq()),
+        }
+    }
+    fn squared(self) -> Self {
+        Dv {
+            v: self.v.sq(),
+            d: self.v.mul(self.d).scale(2.0),
+        }
+    }
+    fn root(self) -> Option<Self> {
+        let v = self.v.sqrt()?;
+        let d = if v.lo > 0.0 {
+            self.d.mul(v.scale(2.0).recip())
+        } else {
+            ENTIRE
+        };
+        Some(Dv { v, d })
+    }
+    fn clip0(self) -> Self {
+        Dv {
+            v: self.v.max0(),
+            d: self.d,
+        }
+    }
+    fn with_point(self, x: f64) -> Self {
+        Dv {
+            v: self.v.hull(Iv::point(x)),
+            d: ENTIRE,
+        }
+    }
+    fn value(self) -> Iv {
+        self.v
+    }
+    fn plus_constant(self, c: Iv) -> Self {
+        Dv {
+            v: self.v.add(c),
+            d: self.d,
+        }
+    }
 }
 
 /// Where the slip stops in a phase piece (module doc).
@@ -370,57 +518,116 @@ impl Bounder {
 
     /// The impulse per unit `|u|` in the contact frame, `(p_n, p_t)`, over `cos ψ`, `sin ψ`
     /// (piece `stop` of `side`); `None` where the trace has no impulse (a jam).
-    fn impulse(&self, side: Side, stop: Stop, c: Iv, s: Iv) -> Option<(Iv, Iv)> {
+    fn impulse<T: Arith>(&self, side: Side, stop: Stop, c: T, s: T) -> Option<(T, T)> {
         let e = self.e;
         let (r, an, at) = (side.ratio, side.an, side.at);
         let (r2, an2) = self.after_stop;
-        let p = Iv::point;
         match stop {
             Stop::Never => {
                 if an <= 0.0 {
                     return None;
                 }
-                let pn = c.scale((1.0 + e) / an);
-                Some((pn, pn.scale(r)))
+                let pn = c.times_k((1.0 + e) / an);
+                Some((pn, pn.times_k(r)))
             }
             Stop::Compression => {
                 if an2 <= 0.0 {
                     return None;
                 }
-                let ps = s.scale(-1.0 / at).max0();
-                let vn1 = c.neg().add(ps.scale(an));
-                let w1 = c.neg().mul(ps).add(ps.sq().scale(0.5 * an));
-                let d2 = vn1.neg().scale(1.0 / an2).max0();
-                let w2 = vn1.sq().scale(-0.5 / an2);
-                let target = w1.add(w2).scale(-e * e);
-                let d3 = target.scale(2.0 / an2).sqrt()?;
-                let pn = ps.add(d2).add(d3);
-                let pt = ps.scale(r).add(d2.add(d3).scale(r2));
+                let ps = s.times_k(-1.0 / at).clip0();
+                let vn1 = ps.times_k(an).minus(c);
+                let w1 = ps.squared().times_k(0.5 * an).minus(c.times(ps));
+                let d2 = vn1.times_k(-1.0 / an2).clip0();
+                let w2 = vn1.squared().times_k(-0.5 / an2);
+                let target = w1.plus(w2).times_k(-e * e);
+                let d3 = target.times_k(2.0 / an2).root()?;
+                let pn = ps.plus(d2).plus(d3);
+                let pt = ps.times_k(r).plus(d2.plus(d3).times_k(r2));
                 Some((pn, pt))
             }
             Stop::Restitution => {
                 if an <= 0.0 || an2.abs() < f64::EPSILON * self.w[0].abs() {
                     // The trace's near-linear restitution branch: not enclosed.
-                    return Some((ENTIRE, ENTIRE));
+                    return Some((T::entire(), T::entire()));
                 }
-                let pc = c.scale(1.0 / an);
-                let ps = s.scale(-1.0 / at).max0();
-                let slid = ps.sub(pc).max0();
-                let vn = slid.scale(an);
-                let w_r1 = slid.sq().scale(0.5 * an);
-                let target = c.sq().scale(0.5 * e * e / an);
-                let remaining = target.sub(w_r1);
-                let disc = vn.sq().add(remaining.scale(2.0 * an2));
-                let d3 = vn.neg().add(disc.sqrt()?).scale(1.0 / an2);
+                let pc = c.times_k(1.0 / an);
+                let ps = s.times_k(-1.0 / at).clip0();
+                let slid = ps.minus(pc).clip0();
+                let vn = slid.times_k(an);
+                let w_r1 = slid.squared().times_k(0.5 * an);
+                let target = c.squared().times_k(0.5 * e * e / an);
+                let remaining = target.minus(w_r1);
+                let disc = vn.squared().plus(remaining.times_k(2.0 * an2));
+                let d3 = disc.root()?.minus(vn).times_k(1.0 / an2);
                 // The trace takes a zero step where nothing remains to recover.
-                let d3 = if remaining.lo <= 0.0 {
-                    d3.hull(p(0.0))
+                let d3 = if remaining.value().lo <= 0.0 {
+                    d3.with_point(0.0)
                 } else {
                     d3
                 };
-                Some((ps.add(d3), ps.scale(r).add(d3.scale(r2))))
+                Some((ps.plus(d3), ps.times_k(r).plus(d3.times_k(r2))))
             }
         }
+    }
+
+    /// Both labels' `θ̇` where the chain is smooth on the whole interval (`A` of one sign,
+    /// the discriminant positive), from `cos ψ`, `sin ψ` in any [`Arith`]; `None` otherwise.
+    fn smooth_theta_dot<T: Arith>(
+        &self,
+        side: Side,
+        stop: Stop,
+        c: T,
+        s: T,
+    ) -> Option<[[T; 2]; 2]> {
+        let (pn, pt) = self.impulse(side, stop, c, s)?;
+        let inv_m = 1.0 / self.mass;
+        let dx = pn
+            .times_k(self.n.x)
+            .plus(pt.times_k(self.t.x))
+            .times_k(inv_m);
+        let dy = pn
+            .times_k(self.n.y)
+            .plus(pt.times_k(self.t.y))
+            .times_k(inv_m);
+        let (v, q) = (self.v0, self.q);
+        let d_cross_q = dx.times_k(q.y).minus(dy.times_k(q.x));
+        let v_cross_q = v.x * q.y - v.y * q.x;
+        let a = dx.times(d_cross_q);
+        let b = d_cross_q.times_k(v.x).plus(dx.times_k(v_cross_q));
+        let cc = v.x * v_cross_q + 0.5 * self.gravity * q.x * q.x;
+        let av = a.value();
+        if av.contains_zero() {
+            return None;
+        }
+        let disc = b.squared().minus(a.times_k(4.0 * cc));
+        if disc.value().lo <= 0.0 {
+            return None;
+        }
+        let root = disc.root()?;
+        let half_inv_a = a.times_k(2.0).inverse();
+        let minus = b.times_k(-1.0).minus(root).times(half_inv_a);
+        let plus = b.times_k(-1.0).plus(root).times(half_inv_a);
+        let ordered = if av.lo > 0.0 {
+            [minus, plus]
+        } else {
+            [plus, minus]
+        };
+        let ux = c.times_k(-self.n.x).plus(s.times_k(self.t.x));
+        let uy = c.times_k(-self.n.y).plus(s.times_k(self.t.y));
+        let m = self.j_inv;
+        Some(ordered.map(|r| {
+            // v_b = v_o − ρ û (the constant v_o has no derivative).
+            let vx = r.times(ux).times_k(-1.0);
+            let vy = r.times(uy).times_k(-1.0);
+            let (ox, oy) = (Iv::point(self.v_o.x), Iv::point(self.v_o.y));
+            let w0 = ox.scale(m[(0, 0)]).add(oy.scale(m[(0, 1)]));
+            let w1 = ox.scale(m[(1, 0)]).add(oy.scale(m[(1, 1)]));
+            [
+                (vx.times_k(m[(0, 0)]).plus(vy.times_k(m[(0, 1)])), w0),
+                (vx.times_k(m[(1, 0)]).plus(vy.times_k(m[(1, 1)])), w1),
+            ]
+            .map(|(t, w)| t.plus_constant(w))
+        }))
     }
 
     /// The impulse per unit `|u|` at one ψ (tests: against the trace).
@@ -462,7 +669,7 @@ impl Bounder {
             let vx = Iv::point(self.v0.x).add(r.mul(dx)).scale(self.q.x.signum());
             vx.hi > 0.0
         };
-        rho.map(|r| match r.filter(|&r| forwards(r)) {
+        let naive = rho.map(|r| match r.filter(|&r| forwards(r)) {
             None => Enclosure::Absent,
             Some(r) => {
                 let vx = Iv::point(self.v_o.x).sub(r.mul(ux));
@@ -473,7 +680,43 @@ impl Bounder {
                     vx.scale(m[(1, 0)]).add(vy.scale(m[(1, 1)])),
                 ])
             }
-        })
+        });
+        naive
+    }
+
+    /// [`Bounder::enclose`]'s boxes `naive` over `[a, b]` met with the mean-value form
+    /// ([`Bounder::centered`]) where that applies.
+    pub fn refine(&self, a: f64, b: f64, naive: [Enclosure; 2]) -> [Enclosure; 2] {
+        let (side, stop) = self.piece(0.5 * (a + b));
+        match self.centered(side, stop, a, b) {
+            Some(centered) => [0, 1].map(|k| match naive[k] {
+                Enclosure::Joint(w) => {
+                    let meet = |x: Iv, y: Iv| x.meet(y.lo, y.hi);
+                    match (meet(w[0], centered[k][0]), meet(w[1], centered[k][1])) {
+                        (Some(x), Some(y)) => Enclosure::Joint([x, y]),
+                        // Both hold every point: none is there.
+                        _ => Enclosure::Absent,
+                    }
+                }
+                Enclosure::Absent => Enclosure::Absent,
+            }),
+            None => naive,
+        }
+    }
+
+    /// The mean-value form `θ̇(ψ) ∈ θ̇(m) + θ̇′(Ψ)(Ψ − m)` of both labels over `Ψ = [a, b]`
+    /// where the chain is smooth on all of it ([`Bounder::smooth_theta_dot`]): tighter than
+    /// the plain interval evaluation by the ratio of its overestimation, as `Ψ` shrinks.
+    fn centered(&self, side: Side, stop: Stop, a: f64, b: f64) -> Option<[[Iv; 2]; 2]> {
+        let m = 0.5 * (a + b);
+        let (c, s) = cos_sin(a, b);
+        let dc = Dv { v: c, d: s.neg() };
+        let ds = Dv { v: s, d: c };
+        let slope = self.smooth_theta_dot(side, stop, dc, ds)?;
+        let (cm, sm) = cos_sin(m, m);
+        let at_m = self.smooth_theta_dot(side, stop, cm, sm)?;
+        let offset = Iv::outward(a - m, b - m);
+        Some([0, 1].map(|k| [0, 1].map(|j| at_m[k][j].add(slope[k][j].d.mul(offset)))))
     }
 
     /// The roots `ρ ∈ (0, ρ_max]` of `A ρ² + B ρ + C` for `D ∈ dx × dy`, per label (module
