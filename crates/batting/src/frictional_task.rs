@@ -987,8 +987,8 @@ mod tests {
                     let cuts = b.boundaries(a, a + width);
                     let bb = cuts.first().copied().unwrap_or(a + width);
                     let boxes = b.refine(a, bb, b.enclose(a, bb));
-                    for root in 0..2 {
-                        let proven = match boxes[root] {
+                    for (root, enclosure) in boxes.iter().enumerate() {
+                        let proven = match *enclosure {
                             Enclosure::Absent => true,
                             Enclosure::Joint(w) => b.swing_excluded(w),
                         };
@@ -1008,16 +1008,15 @@ mod tests {
                                 !(proven && p.feasible),
                                 "μ = {mu}: feasible ψ = {psi} excluded"
                             );
-                            let Enclosure::Joint(w) = boxes[root] else {
+                            let Enclosure::Joint(w) = *enclosure else {
                                 panic!("μ = {mu}: root {root} at ψ = {psi} but enclosure absent");
                             };
-                            for k in 0..2 {
+                            for (k, wk) in w.iter().enumerate() {
                                 let x = p.theta_dot[k];
                                 let slack = 1e-9 * x.abs().max(1.0);
                                 assert!(
-                                    w[k].lo - slack <= x && x <= w[k].hi + slack,
-                                    "μ = {mu}: θ̇{k} = {x} outside {:?} on [{a}, {bb}]",
-                                    w[k]
+                                    wk.lo - slack <= x && x <= wk.hi + slack,
+                                    "μ = {mu}: θ̇{k} = {x} outside {wk:?} on [{a}, {bb}]"
                                 );
                             }
                         }

@@ -669,7 +669,7 @@ impl Bounder {
             let vx = Iv::point(self.v0.x).add(r.mul(dx)).scale(self.q.x.signum());
             vx.hi > 0.0
         };
-        let naive = rho.map(|r| match r.filter(|&r| forwards(r)) {
+        rho.map(|r| match r.filter(|&r| forwards(r)) {
             None => Enclosure::Absent,
             Some(r) => {
                 let vx = Iv::point(self.v_o.x).sub(r.mul(ux));
@@ -680,8 +680,7 @@ impl Bounder {
                     vx.scale(m[(1, 0)]).add(vy.scale(m[(1, 1)])),
                 ])
             }
-        });
-        naive
+        })
     }
 
     /// [`Bounder::enclose`]'s boxes `naive` over `[a, b]` met with the mean-value form
