@@ -31,6 +31,7 @@ use crate::task::{normal_batting_velocity, task_root_set, TaskRoot};
 use nalgebra::Matrix2;
 use serde_json::{json, Value};
 
+mod swing_bound;
 mod task_bound;
 pub mod warm;
 
@@ -2128,6 +2129,14 @@ impl Problem {
                 continue;
             }
             let ctx = HitTime::new(self, state, now, slot.hit_time);
+            // Before refining a hit time without a feasible sample (the worst case's cost), the
+            // costlier proof with the arm's exact side (planner/task_bound.rs): a hit time it
+            // excludes has no feasible state at any contact, so refining it could find nothing.
+            if !fixed && slot.sampled.counts.feasible() == 0 && !ctx.task_swing_possible() {
+                slot.proven_infeasible = true;
+                proven += 1;
+                continue;
+            }
             if !slot.sampled_with_prefilter {
                 ctx.sample_rows_into(boundary, false, &mut slot.sampled);
             }

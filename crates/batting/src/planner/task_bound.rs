@@ -20,6 +20,7 @@
 //! [`HitTime::task_speed_possible`] proves that no `T > 0` meets both, by bounding `G` and `R`
 //! from above on boxes of `D` over intervals of `T` (branch and bound, capped), or gives up.
 
+use super::swing_bound::{inner_radius, NormalArc, SwingBound};
 use super::HitTime;
 use crate::aero_task::FlightModel;
 use crate::impact::ImpactModel;
@@ -144,7 +145,24 @@ impl TaskSpeedBound {
 
     /// Upper bounds of `G` and `R` for `T ∈ [a, b]` (`0 < a < b`), from the box of `D`:
     /// `V⁺_x = q_x/T` is monotone and `V⁺_y` has its exact range (below).
+    #[inline(always)]
     fn bound(&self, a: f64, b: f64) -> IntervalBound {
+        let (corners, dx, dy) = self.d_box(a, b);
+        if self.sector.is_some_and(|s| s.excludes(&corners)) {
+            return IntervalBound::EXCLUDED;
+        }
+        let max_norm = corners
+            .iter()
+            .fold(0.0_f64, |m, d| m.max(d.norm_squared()))
+            .sqrt();
+        // The box's nearest point to the origin.
+        let min_norm = Vec2::new(clamp_to(0.0, dx), clamp_to(0.0, dy)).norm();
+        self.relaxed_bound(&corners, min_norm, max_norm)
+    }
+
+    /// The box of `D = V⁺(T) − V⁻` for `T ∈ [a, b]`: its corners and its ranges of `D_x`, `D_y`.
+    #[inline(always)]
+    fn d_box(&self, a: f64, b: f64) -> ([Vec2; 4], (f64, f64), (f64, f64)) {
         let (qx, qy, g) = (self.q.x, self.q.y, self.gravity);
         let (x_lo, x_hi) = ordered(qx / a, qx / b);
         // V⁺_y(T) = q_y/T + gT/2 is convex for q_y ≥ 0 (least at T* = √(2q_y/g)) and
@@ -165,18 +183,16 @@ impl TaskSpeedBound {
             Vec2::new(dx.1, dy.0),
             Vec2::new(dx.1, dy.1),
         ];
-        if self.sector.is_some_and(|s| s.excludes(&corners)) {
-            return IntervalBound::EXCLUDED;
-        }
-        let max_norm = corners
-            .iter()
-            .fold(0.0_f64, |m, d| m.max(d.norm_squared()))
-            .sqrt();
-        // The box's nearest point to the origin.
-        let min_norm = Vec2::new(clamp_to(0.0, dx), clamp_to(0.0, dy)).norm();
+        (corners, dx, dy)
+    }
+
+    /// The relaxed bounds of `G` and `R` (module docs) over a box of `D` with these corners and
+    /// least and greatest `|D|`.
+    #[inline(always)]
+    fn relaxed_bound(&self, corners: &[Vec2; 4], min_norm: f64, max_norm: f64) -> IntervalBound {
         let (mut max_moment, mut min_along_v) = (0.0_f64, f64::INFINITY);
         let (mut along_x_lo, mut along_x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for d in &corners {
+        for d in corners {
             max_moment = max_moment.max(cross(self.position, *d).abs());
             min_along_v = min_along_v.min(d.dot(&self.velocity));
             let along_x = d.dot(&self.position);
@@ -201,25 +217,81 @@ impl TaskSpeedBound {
         }
     }
 
+    /// Whether `T ∈ [a, b]` provably has no feasible flight time by the relaxed bounds or the
+    /// arm's exact side `swing`.
+    #[inline(never)]
+    fn exactly_excluded(&self, swing: &SwingBound, a: f64, b: f64) -> bool {
+        let (corners, dx, dy) = self.d_box(a, b);
+        if self.sector.is_some_and(|s| s.excludes(&corners)) {
+            return true;
+        }
+        let max_norm = corners
+            .iter()
+            .fold(0.0_f64, |m, d| m.max(d.norm_squared()))
+            .sqrt();
+        let min_norm = Vec2::new(clamp_to(0.0, dx), clamp_to(0.0, dy)).norm();
+        if self.relaxed_bound(&corners, min_norm, max_norm).excluded() {
+            return true;
+        }
+        // Away from D = 0 only: there the normal's direction is defined.
+        min_norm > 0.0
+            && self
+                .swing_condition(swing, &corners, min_norm, max_norm)
+                .is_none_or(|b| b.excluded())
+    }
+
+    /// The speed condition with the arm's exact side ([`super::swing_bound`]) over a box of
+    /// `D` away from the origin (its least and greatest `|D|` given), per unit `|D|`:
+    /// `(1 + e)(v_bn⁻ + gain − n̂ᵀV⁻) − c ≥ 0`, bounded above; `None` where no pose exists.
+    fn swing_condition(
+        &self,
+        swing: &SwingBound,
+        corners: &[Vec2; 4],
+        min_norm: f64,
+        max_norm: f64,
+    ) -> Option<IntervalBound> {
+        let arc = NormalArc::of_box(corners);
+        let v_bn = swing.most_normal_speed(&arc, self.position)?;
+        let along_v = arc.dot_span(self.velocity).lo;
+        let gain = self.spin_gain_within(min_norm, swing.spin_lever());
+        let g = self.one_plus_e * (v_bn + gain - along_v) - min_norm;
+        let g_scale = self.one_plus_e
+            * (self.omega1 * self.lever1 + self.speed2 + self.spin * self.radius + self.speed)
+            + max_norm;
+        Some(IntervalBound {
+            g,
+            g_scale,
+            r: 0.0,
+            r_scale: 0.0,
+        })
+    }
+
     /// The most the object's spin can lower the required normal batting velocity for a speed
     /// change `c` (m/s): with the contact's lever `ℓ = |r_o × n̂| ≤ r`, eq. (9) needs
     /// `v_bn⁻ ≥ n̂ᵀV⁻ − |ω|ℓ + c(1 + m_oℓ²/σ_o)/(1 + e)` (the object's term of `n̂ᵀWn̂` is
     /// `1/m_o + ℓ²/σ_o`), so the spin gains at most `max over ℓ ∈ [0, r]` of
     /// `|ω|ℓ − kℓ²`, `k = c m_o/(σ_o(1 + e))`. Decreasing in `c`; `|ω| r` at `c = 0`.
     fn spin_gain(&self, c: f64) -> f64 {
+        self.spin_gain_within(c, self.radius)
+    }
+
+    /// [`TaskSpeedBound::spin_gain`] with the lever at most `lever` (m) instead of `r`.
+    fn spin_gain_within(&self, c: f64, lever: f64) -> f64 {
         let k = c * self.rotational;
         if k.is_nan() || k <= 0.0 {
-            return self.spin * self.radius;
+            return self.spin * lever;
         }
         let best = self.spin / (2.0 * k);
-        if best <= self.radius {
+        if best <= lever {
             self.spin * self.spin / (4.0 * k)
         } else {
-            self.spin * self.radius - k * self.radius * self.radius
+            self.spin * lever - k * lever * lever
         }
     }
 
-    /// Whether the flight time `t` meets both conditions (`G ≥ 0` and `R ≥ 0` at a point).
+    /// Whether the flight time `t` meets both conditions (`G ≥ 0` and `R ≥ 0` at a point), and
+    /// with the arm's exact side, that too (the bound of the one-point interval excludes
+    /// nothing): then no interval holding `t` can be excluded.
     fn met_at(&self, t: f64) -> bool {
         let d = Vec2::new(self.q.x / t, self.q.y / t + 0.5 * self.gravity * t) - self.velocity;
         if let Some(s) = &self.sector {
@@ -257,31 +329,71 @@ impl TaskSpeedBound {
             }
             t *= factor;
         }
-        let mut stack = [(0.0, 0.0, 0usize); MAX_DEPTH + 1];
-        stack[0] = (lo, hi, 0);
-        let mut len = 1;
-        let mut examined = 0;
-        while len > 0 {
-            len -= 1;
-            let (a, b, depth) = stack[len];
-            examined += 1;
-            if examined > MAX_INTERVALS {
-                return true;
-            }
-            if self.bound(a, b).excluded() {
-                continue;
-            }
-            // Split at the geometric mean: V⁺ varies like 1/T near the short flights.
-            let mid = (a * b).sqrt();
-            if depth >= MAX_DEPTH || self.met_at(mid) {
-                return true; // a flight time meets both conditions: nothing to prove
-            }
-            stack[len] = (mid, b, depth + 1);
-            stack[len + 1] = (a, mid, depth + 1);
-            len += 2;
-        }
-        false
+        search(
+            lo,
+            hi,
+            false,
+            |a, b| self.bound(a, b).excluded(),
+            |t| self.met_at(t),
+        )
     }
+
+    /// As [`TaskSpeedBound::possible`] with the arm's exact side `swing` too. Its witnesses
+    /// are rare and many hit times are excluded over the whole range at once: the range is
+    /// bounded first, then split (no witness grid).
+    fn possible_exactly(&self, swing: &SwingBound) -> bool {
+        let (lo, hi) = self.flight_time_range();
+        if !(lo.is_finite() && hi.is_finite()) {
+            return true;
+        }
+        if lo >= hi || self.exactly_excluded(swing, lo, hi) {
+            return false;
+        }
+        search(
+            lo,
+            hi,
+            true,
+            |a, b| self.exactly_excluded(swing, a, b),
+            |t| !self.exactly_excluded(swing, t, t),
+        )
+    }
+}
+
+/// The branch and bound over flight times `[lo, hi]`: false when every interval is
+/// `excluded` within [`MAX_INTERVALS`], true where a flight time is `met` (or past the cap).
+/// `root_bounded`: `[lo, hi]` itself was already found not excluded.
+#[inline(always)]
+fn search(
+    lo: f64,
+    hi: f64,
+    root_bounded: bool,
+    excluded: impl Fn(f64, f64) -> bool,
+    met: impl Fn(f64) -> bool,
+) -> bool {
+    let mut stack = [(0.0, 0.0, 0usize); MAX_DEPTH + 1];
+    stack[0] = (lo, hi, 0);
+    let mut len = 1;
+    let mut examined = 0;
+    while len > 0 {
+        len -= 1;
+        let (a, b, depth) = stack[len];
+        examined += 1;
+        if examined > MAX_INTERVALS {
+            return true;
+        }
+        if !(root_bounded && examined == 1) && excluded(a, b) {
+            continue;
+        }
+        // Split at the geometric mean: V⁺ varies like 1/T near the short flights.
+        let mid = (a * b).sqrt();
+        if depth >= MAX_DEPTH || met(mid) {
+            return true; // a flight time meets both conditions: nothing to prove
+        }
+        stack[len] = (mid, b, depth + 1);
+        stack[len + 1] = (a, mid, depth + 1);
+        len += 2;
+    }
+    false
 }
 
 /// `(min, max)` of two numbers.
@@ -305,6 +417,28 @@ impl HitTime<'_> {
     /// arm mobility, whose `n̂ᵀWn̂` is not bounded below by `1/m_o`, no gravity or `q_x = 0`).
     pub(crate) fn task_speed_possible(&self) -> bool {
         self.task_bound(None).is_none_or(|b| b.possible())
+    }
+
+    /// As [`HitTime::task_speed_possible`] with the arm's exact side
+    /// ([`super::swing_bound`]: the bat's exact distance, the joints' swing directions and
+    /// displacements): proves more hit times infeasible, at several times the cost, so the
+    /// planner asks it only before a refinement (which costs far more).
+    pub(crate) fn task_swing_possible(&self) -> bool {
+        let Some(bound) = self.task_bound(None) else {
+            return true;
+        };
+        if self.time_available <= 0.0 {
+            return bound.possible();
+        }
+        let problem = self.problem;
+        let swing = SwingBound::new(
+            &problem.arm,
+            self.start,
+            self.time_available,
+            bound.radius,
+            inner_radius(&problem.object.shape),
+        );
+        bound.possible_exactly(&swing)
     }
 
     /// As [`HitTime::task_speed_possible`] for the contacts of patch `patch` with parameters
@@ -427,6 +561,54 @@ mod tests {
         }
         assert!(
             excluded > 20 && kept > 20,
+            "excluded {excluded}, kept {kept}"
+        );
+    }
+
+    /// As [`throws`], with the built-in targets themselves and targets near them too, where
+    /// many hit times have feasible states: the exact side must keep every one of them.
+    fn throws_with_feasible_targets() -> Vec<Scenario> {
+        let mut out = throws();
+        for b in BUILTINS.iter() {
+            let base = Scenario::builtin(b.name).expect("built-in scenario");
+            for offset in [[0.0, 0.0], [0.3, 0.0], [0.0, 0.3], [-0.3, -0.2]] {
+                let mut s = base.clone();
+                s.problem.target =
+                    base.problem.target + crate::math::Vec2::new(offset[0], offset[1]);
+                out.push(s);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_hit_time_excluded_by_the_exact_side_has_no_feasible_state_by_brute_force() {
+        let (mut excluded, mut kept) = (0, 0);
+        for sc in throws_with_feasible_targets() {
+            let problem = &sc.problem;
+            for h in problem.hit_times(sc.throw_time) {
+                let ctx = HitTime::new(problem, &sc.throw, sc.throw_time, h);
+                if !ctx.in_reach() {
+                    continue;
+                }
+                if ctx.task_swing_possible() {
+                    kept += 1;
+                    continue;
+                }
+                // The exact side only adds exclusions to the relaxed condition's.
+                excluded += 1;
+                for (pi, patch) in problem.object.shape.as_shape().patches().iter().enumerate() {
+                    let (lo, hi, _) = patch.parameter_range();
+                    assert!(
+                        !any_feasible(&ctx, pi, lo, hi, DENSE),
+                        "{}: hit time {h} excluded, yet patch {pi} has a feasible state",
+                        sc.name
+                    );
+                }
+            }
+        }
+        assert!(
+            excluded > 100 && kept > 20,
             "excluded {excluded}, kept {kept}"
         );
     }
