@@ -59,7 +59,7 @@ pub(super) fn fast_atan2(y: f64, x: f64) -> f64 {
     ];
     let (ax, ay) = (x.abs(), y.abs());
     let (num, den) = if ay <= ax { (ay, ax) } else { (ax, ay) };
-    if !(den > 0.0) {
+    if den.is_nan() || den <= 0.0 {
         return 0.0;
     }
     let z = num / den;
@@ -420,7 +420,7 @@ impl SwingBound {
 fn in_range(raw: Span, range: [f64; 2]) -> Option<Span> {
     let k_lo = -floor((raw.hi - range[0]) / TAU);
     let k_hi = floor((range[1] - raw.lo) / TAU);
-    if !(k_lo <= k_hi) {
+    if k_lo.is_nan() || k_hi.is_nan() || k_lo > k_hi {
         return None;
     }
     Span::new(raw.lo + k_lo * TAU, raw.hi + k_hi * TAU).meet(range[0], range[1])
