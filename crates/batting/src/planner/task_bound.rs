@@ -535,17 +535,21 @@ mod tests {
         })
     }
 
-    #[test]
-    fn a_hit_time_excluded_by_the_bound_has_no_feasible_state_by_brute_force() {
+    /// Counts the in-reach hit times of `scenarios` that `possible` keeps and excludes, and
+    /// asserts by a dense scan of every patch that no excluded one has a feasible state.
+    fn check_exclusions(
+        scenarios: Vec<Scenario>,
+        possible: impl Fn(&HitTime) -> bool,
+    ) -> (usize, usize) {
         let (mut excluded, mut kept) = (0, 0);
-        for sc in throws() {
+        for sc in scenarios {
             let problem = &sc.problem;
             for h in problem.hit_times(sc.throw_time) {
                 let ctx = HitTime::new(problem, &sc.throw, sc.throw_time, h);
                 if !ctx.in_reach() {
                     continue;
                 }
-                if ctx.task_speed_possible() {
+                if possible(&ctx) {
                     kept += 1;
                     continue;
                 }
@@ -554,11 +558,18 @@ mod tests {
                     let (lo, hi, _) = patch.parameter_range();
                     assert!(
                         !any_feasible(&ctx, pi, lo, hi, DENSE),
-                        "hit time {h} excluded, yet patch {pi} has a feasible state"
+                        "{}: hit time {h} excluded, yet patch {pi} has a feasible state",
+                        sc.name
                     );
                 }
             }
         }
+        (excluded, kept)
+    }
+
+    #[test]
+    fn a_hit_time_excluded_by_the_bound_has_no_feasible_state_by_brute_force() {
+        let (excluded, kept) = check_exclusions(throws(), |ctx| ctx.task_speed_possible());
         assert!(
             excluded > 20 && kept > 20,
             "excluded {excluded}, kept {kept}"
@@ -583,30 +594,10 @@ mod tests {
 
     #[test]
     fn a_hit_time_excluded_by_the_exact_side_has_no_feasible_state_by_brute_force() {
-        let (mut excluded, mut kept) = (0, 0);
-        for sc in throws_with_feasible_targets() {
-            let problem = &sc.problem;
-            for h in problem.hit_times(sc.throw_time) {
-                let ctx = HitTime::new(problem, &sc.throw, sc.throw_time, h);
-                if !ctx.in_reach() {
-                    continue;
-                }
-                if ctx.task_swing_possible() {
-                    kept += 1;
-                    continue;
-                }
-                // The exact side only adds exclusions to the relaxed condition's.
-                excluded += 1;
-                for (pi, patch) in problem.object.shape.as_shape().patches().iter().enumerate() {
-                    let (lo, hi, _) = patch.parameter_range();
-                    assert!(
-                        !any_feasible(&ctx, pi, lo, hi, DENSE),
-                        "{}: hit time {h} excluded, yet patch {pi} has a feasible state",
-                        sc.name
-                    );
-                }
-            }
-        }
+        // The exact side only adds exclusions to the relaxed condition's.
+        let (excluded, kept) = check_exclusions(throws_with_feasible_targets(), |ctx| {
+            ctx.task_swing_possible()
+        });
         assert!(
             excluded > 100 && kept > 20,
             "excluded {excluded}, kept {kept}"
