@@ -295,6 +295,7 @@ pub(crate) struct NoPlan {
     pub(crate) hit_times_scanned: usize,
     pub(crate) hit_times_in_reach: usize,
     pub(crate) hit_times_proven_infeasible: usize,
+    pub(crate) hit_times_proven_after_sampling: usize,
     pub(crate) counts: StageCounts,
 }
 
@@ -306,6 +307,7 @@ impl NoPlan {
             hit_times_scanned: self.hit_times_scanned,
             hit_times_in_reach: self.hit_times_in_reach,
             hit_times_proven_infeasible: self.hit_times_proven_infeasible,
+            hit_times_proven_after_sampling: self.hit_times_proven_after_sampling,
             counts: self.counts,
         }
     }
@@ -1967,6 +1969,10 @@ pub struct Infeasibility {
     /// Hit times in reach that the task-speed bound (planner/task_bound.rs) proved to have no
     /// feasible state, so that they were not sampled.
     pub hit_times_proven_infeasible: usize,
+    /// Hit times in reach that were sampled (and are counted in `counts`), had no feasible
+    /// sample, and were then proven to have no feasible state by the exact swing bound
+    /// (planner/swing_bound.rs), so that they were not refined.
+    pub hit_times_proven_after_sampling: usize,
     /// Candidates removed per constraint, summed over the sampled hit times in reach (those
     /// in reach less those proven infeasible).
     pub counts: StageCounts,
@@ -2061,7 +2067,8 @@ impl Problem {
         // The hit times in reach are hits[..in_reach], each with its scan's samples (kept for
         // the refinement).
         let mut in_reach = 0;
-        let mut proven = 0; // hit times in reach proven to have no feasible state
+        let mut proven = 0; // hit times in reach proven to have no feasible state, not sampled
+        let mut proven_after_sampling = 0; // sampled, then proven before their refinement
         let mut total = StageCounts::default();
         let mut fallback: Option<(usize, usize)> = None; // (feasible, index in hits)
         let mut chosen: Option<(usize, bool)> = None;
@@ -2134,7 +2141,7 @@ impl Problem {
             // excludes has no feasible state at any contact, so refining it could find nothing.
             if !fixed && slot.sampled.counts.feasible() == 0 && !ctx.task_swing_possible() {
                 slot.proven_infeasible = true;
-                proven += 1;
+                proven_after_sampling += 1;
                 continue;
             }
             if !slot.sampled_with_prefilter {
@@ -2172,6 +2179,7 @@ impl Problem {
             hit_times_scanned: scanned,
             hit_times_in_reach: in_reach,
             hit_times_proven_infeasible: proven,
+            hit_times_proven_after_sampling: proven_after_sampling,
             counts: total,
         })
     }
@@ -2424,6 +2432,10 @@ impl Infeasibility {
             m.insert(
                 "hit_times_proven_infeasible".into(),
                 json!(self.hit_times_proven_infeasible),
+            );
+            m.insert(
+                "hit_times_proven_after_sampling".into(),
+                json!(self.hit_times_proven_after_sampling),
             );
         }
         json!({

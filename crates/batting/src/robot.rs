@@ -1442,6 +1442,7 @@ impl HitScan {
             hit_times_scanned: self.scanned,
             hit_times_in_reach: in_reach,
             hit_times_proven_infeasible: 0,
+            hit_times_proven_after_sampling: 0,
             counts: self.removed,
         })
     }

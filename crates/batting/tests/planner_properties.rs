@@ -345,7 +345,8 @@ fn infeasible_outcomes_count_every_sampled_candidate() {
         };
         let total: usize = inf.counts.counts.iter().sum();
         assert!(
-            inf.hit_times_proven_infeasible <= inf.hit_times_in_reach,
+            inf.hit_times_proven_infeasible + inf.hit_times_proven_after_sampling
+                <= inf.hit_times_in_reach,
             "{what}"
         );
         assert_eq!(

@@ -321,6 +321,7 @@ pub fn plan_with_objective(
                 hit_times_scanned: scanned,
                 hit_times_in_reach: in_reach,
                 hit_times_proven_infeasible: 0,
+                hit_times_proven_after_sampling: 0,
                 counts,
             });
         }
