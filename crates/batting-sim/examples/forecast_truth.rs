@@ -130,18 +130,7 @@ fn main() {
             + nalgebra::SMatrix::<f64, SOURCES, SOURCES>::identity() * 1e-30;
         let l = sigma.cholesky().expect("covariance").l();
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(index);
-        let vertices: Vec<batting::math::Vec2> = exp
-            .problem
-            .object
-            .shape
-            .as_shape()
-            .patches()
-            .iter()
-            .filter_map(|p| match p {
-                batting::shapes::Patch::Vertex { point, .. } => Some(*point),
-                _ => None,
-            })
-            .collect();
+        let vertices: Vec<batting::math::Vec2> = exp.problem.object.shape.as_shape().vertices();
         let mut hits = 0;
         let (mut switched, mut switched_hits, mut fixed_hits) = (0, 0, 0);
         let planned_vertex = match model.contact {

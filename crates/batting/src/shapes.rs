@@ -135,6 +135,16 @@ pub trait Shape {
     fn support(&self, direction: Vec2) -> Vec2;
     /// Radius of the smallest circle about the centre of mass that holds the body (m).
     fn bounding_radius(&self) -> f64;
+    /// The hull's vertices in the body frame (m), counter-clockwise; empty for a smooth body.
+    fn vertices(&self) -> Vec<Vec2> {
+        self.patches()
+            .iter()
+            .filter_map(|p| match p {
+                Patch::Vertex { point, .. } => Some(*point),
+                _ => None,
+            })
+            .collect()
+    }
 }
 
 /// An ellipse with semi-axes along the body axes (the paper's Fig. 5-6 object).

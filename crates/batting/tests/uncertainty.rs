@@ -5,7 +5,6 @@
 use batting::math::{rotation, Vec2};
 use batting::planner::{Plan, PlanOutcome};
 use batting::scenario::Scenario;
-use batting::shapes::Patch;
 use batting::uncertainty::forward::BodyContact;
 use batting::uncertainty::{
     forecast, forward_model, linearise, Belief, Source, Uncertainty, SOURCES,
@@ -275,18 +274,7 @@ fn a_polygons_angle_is_integrated_where_its_landing_is_not_linear() {
     u.object_covariance[(5, 4)] = rho * angle_std * spin_std;
     let f = forecast(&s.problem, &plan, &u).unwrap();
     let model = forward_model(&s.problem, &plan, &u.belief);
-    let vertices: Vec<Vec2> = s
-        .problem
-        .object
-        .shape
-        .as_shape()
-        .patches()
-        .iter()
-        .filter_map(|p| match p {
-            Patch::Vertex { point, .. } => Some(*point),
-            _ => None,
-        })
-        .collect();
+    let vertices: Vec<Vec2> = s.problem.object.shape.as_shape().vertices();
     let arm = &s.problem.arm;
     let mut hits = 0usize;
     for x in draws(&u, N, 11) {

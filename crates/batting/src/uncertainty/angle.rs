@@ -22,7 +22,6 @@ use super::forward::{BodyContact, ForwardModel};
 use super::{linearise_at, outcome_probabilities, Accuracy, SOURCES};
 use crate::math::{rotation, Vec2};
 use crate::planner::{Plan, Problem};
-use crate::shapes::Patch;
 use nalgebra::{Matrix2, SMatrix, SVector};
 
 /// Gauss-Hermite nodes `z` and weights `w` for the standard normal (probabilists'), 9 nodes:
@@ -55,17 +54,7 @@ pub struct AngleMixture {
 
 /// The polygon's vertices in the body frame (m); empty for an ellipse.
 fn vertices(problem: &Problem) -> Vec<Vec2> {
-    problem
-        .object
-        .shape
-        .as_shape()
-        .patches()
-        .iter()
-        .filter_map(|p| match p {
-            Patch::Vertex { point, .. } => Some(*point),
-            _ => None,
-        })
-        .collect()
+    problem.object.shape.as_shape().vertices()
 }
 
 /// The vertex the object presents to the bat when turned `delta` from the planned angle: the
