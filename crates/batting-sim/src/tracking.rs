@@ -466,15 +466,7 @@ struct RigidBodyTerms {
 
 impl RigidBodyTerms {
     fn new(arm: &ArmParams, gravity: f64) -> Self {
-        // As `ArmParams::inertia_sums`.
-        let s = arm.sigma2 + arm.sigmab;
-        let d = arm.m2 * arm.d2 + arm.mb * arm.db;
-        let m = arm.m2 + arm.mb;
-        let sigma1_joint = if arm.sigma1_about_com {
-            arm.sigma1 + arm.m1 * arm.d1 * arm.d1
-        } else {
-            arm.sigma1
-        };
+        let (sigma1_joint, s, d, m) = arm.inertia_sums();
         RigidBodyTerms {
             m11: sigma1_joint + m * arm.l1 * arm.l1 + s,
             s,

@@ -262,7 +262,9 @@ impl ArmParams {
         Matrix2::new(c1.x, c2.x, c1.y, c2.y)
     }
 
-    fn inertia_sums(&self) -> (f64, f64, f64, f64) {
+    /// The mass-matrix sums `(σ₁ about joint 1 (kg·m²), σ₂ + σ_b (kg·m²), m₂d₂ + m_b d_b (kg·m),
+    /// m₂ + m_b (kg))` of the links beyond joint 1.
+    pub fn inertia_sums(&self) -> (f64, f64, f64, f64) {
         let s = self.sigma2 + self.sigmab;
         let d = self.m2 * self.d2 + self.mb * self.db;
         let m = self.m2 + self.mb;
