@@ -21,7 +21,7 @@ use crate::impact::{
     arm_contact, arm_impact, arm_mobility, object_mobility, ImpactModel, ImpactObject,
     ImpactOutcome,
 };
-use crate::math::{golden_section_max, golden_section_min, rotation, Vec2};
+use crate::math::{brent_min, golden_section_by, golden_section_max, rotation, Point, Vec2};
 use crate::motion::{
     displacement_possible_from, ArmStart, FeasibleSet, Interval, SweepOrder, SwingProblem,
     SwingSegment, SwingTiming, VelocityLine,
@@ -1155,31 +1155,30 @@ impl<'a> HitTime<'a> {
 
     /// Whether `key` has a feasible state at the contact parameter `s`, as
     /// [`HitTime::candidate`]`(..).optimum.is_some()` would say, without building the
-    /// candidate: an existence-only predicate for the bisection of a feasible range's end.
+    /// candidate: an existence-only predicate for the search of a feasible range's end. Where
+    /// feasible, `Some` of the widest θ̇₁ interval's width ([`feasible_width`], rad/s): a
+    /// continuous slack that falls to zero where the range ends ([`RowRefiner::find_end`]).
     /// An interval of the θ̇₁ set whose two ends, each moved [`FEASIBILITY_MARGIN`] inward,
     /// are feasible holds the energy's minimiser between them (every constraint holds across
     /// a piece of the set), so the energy is built only where an interval is too narrow for
     /// that or an end fails.
-    fn key_feasible(&self, patch: usize, s: f64, key: Key) -> bool {
+    fn key_slack(&self, patch: usize, s: f64, key: Key) -> Option<f64> {
         let problem = self.problem;
         if problem.settings.impact_model == ImpactModel::Frictional
             || problem.settings.flight != FlightModel::Ballistic
         {
             return self
                 .candidate(patch, s, key)
-                .is_some_and(|c| c.optimum.is_some());
+                .filter(|c| c.optimum.is_some())
+                .map(|c| feasible_width(&c.intervals));
         }
         let arm = &problem.arm;
-        let Some((p, n, pose, root)) = self.pose_and_root(patch, s, key) else {
-            return false;
-        };
+        let (p, n, pose, root) = self.pose_and_root(patch, s, key)?;
         let impact = self.pose_impact(p, n, &pose);
         if !root.is_valid() || impact.normal_mobility <= 0.0 {
-            return false;
+            return None;
         }
-        let Some((_, line)) = impact.velocity_line(problem, &root) else {
-            return false;
-        };
+        let (_, line) = impact.velocity_line(problem, &root)?;
         let swing =
             SwingProblem::from_start(arm, &self.start, pose.theta, line, self.time_available);
         let (set, cut_last) = swing.feasible_set_ordered(self.form_hint.get());
@@ -1189,10 +1188,11 @@ impl<'a> HitTime<'a> {
             iv.hi - iv.lo > 2.0 * m && swing.is_feasible(iv.lo + m) && swing.is_feasible(iv.hi - m)
         };
         if set.is_empty() {
-            return false;
+            return None;
         }
+        let width = feasible_width(&set);
         if set.iter().any(clear) {
-            return true;
+            return Some(width);
         }
         let quadratic = EnergyQuadratic::new(
             arm,
@@ -1203,6 +1203,7 @@ impl<'a> HitTime<'a> {
         );
         set.iter()
             .any(|iv| swing.is_feasible(quadratic.minimize(*iv, m).0))
+            .then_some(width)
     }
 
     /// Evaluate every sample of every patch (from the plan's shared `boundary`) into `out`,
@@ -1468,6 +1469,66 @@ const MAX_BISECTIONS: usize = 80;
 /// The margin given to "no candidate" while climbing: far below any real margin.
 const ABSENT_MARGIN: f64 = -1e3;
 
+/// A feasible range's end is resolved to this fraction of the refine tolerance: where the
+/// least energy sits at an end (every built-in scenario), the energy's slope there is tens of
+/// J/rad (paper-ellipse: 62 J/rad), so an end 1e-9 rad inside would cost up to 6e-8 J; to 1e-12
+/// rad it costs under 1e-10 J. The secant steps of [`RowRefiner::find_end`] get there in a few
+/// evaluations; only where they fail does it take ten more halvings than the tolerance.
+const END_TOLERANCE_FACTOR: f64 = 1e-3;
+
+/// Cap on the steps of one end search ([`RowRefiner::find_end`]): twice the bisection's
+/// [`MAX_BISECTIONS`]; its steps move `near` most of the way to the end or halve the bracket
+/// past it, a handful in all where the slack is smooth (the built-in scenarios: 5-12).
+const MAX_END_STEPS: usize = 2 * MAX_BISECTIONS;
+
+/// The first fraction of the secant's estimated distance to a range's end that
+/// [`RowRefiner::find_end`] stops short of it: the estimate's error is second order in the
+/// distance, so from a sampling step away a few per cent (paper-ellipse: 1 %) .
+const INITIAL_SHORT_FRACTION: f64 = 1.0 / 16.0;
+
+/// How many points [`RowRefiner::replay_at_end`] evaluated for real it remembers: those the
+/// golden section meets within a tolerance of the end, two or three at a time.
+const REPLAY_MEMORY: usize = 8;
+
+/// The least such fraction: the estimate is exact to rounding only very near the end.
+const MIN_SHORT_FRACTION: f64 = 1.0 / 1024.0;
+
+/// The width (rad/s) of the widest interval of a feasible θ̇₁ set (0 for an empty set): the
+/// slack whose zero is a feasible range's end in the contact parameter.
+fn feasible_width(set: &FeasibleSet) -> f64 {
+    set.iter().fold(0.0, |w, iv| w.max(iv.hi - iv.lo))
+}
+
+/// A feasible range's end found by [`RowRefiner::find_end`].
+struct RunEnd {
+    /// The feasible parameter at the end (rad or m, as the patch's parameter) and its energy (J).
+    inside: Point,
+    /// The infeasible parameter next to it, within the end's tolerance.
+    outside: f64,
+    /// The candidate at `inside`.
+    candidate: Option<Candidate>,
+}
+
+/// A run's best sample and what the refinement knows around it ([`RowRefiner::replay_at_end`]).
+struct RunAround<'c> {
+    /// The sample's neighbours' parameters (the sample's own at an open patch's end).
+    bracket: (f64, f64),
+    /// The sample's parameter and energy (J).
+    sample: Point,
+    sample_candidate: Option<&'c Candidate>,
+    /// Each side's feasible end of the bracket: a feasible neighbour, the run's end, or the
+    /// sample (at an open patch's end), with its energy (J).
+    sides: [Point; 2],
+    /// Where a side is the run's end, the infeasible parameter next to it.
+    outside: [Option<f64>; 2],
+}
+
+/// A candidate's least energy (J), `+∞` for none or an infeasible one.
+fn energy_of(c: Option<&Candidate>) -> f64 {
+    c.and_then(|c| c.optimum.map(|o| o.1))
+        .unwrap_or(f64::INFINITY)
+}
+
 /// Refinement of the samples of one patch.
 struct RowRefiner<'r, 'a> {
     ctx: &'r HitTime<'a>,
@@ -1481,18 +1542,20 @@ struct RowRefiner<'r, 'a> {
     evaluated: std::cell::RefCell<Evaluated>,
 }
 
-/// How many evaluated parameters a [`RowRefiner`] remembers: a golden section to 1e-9 of a
-/// sampling step takes ~40, so 64 hold the last one whole.
+/// How many evaluated parameters a [`RowRefiner`] remembers: an end search and an energy
+/// minimisation take ~10 each, so 64 hold a run's whole refinement.
 const EVALUATED_CAPACITY: usize = 64;
 
+/// What one evaluation of a key at a contact parameter found: `Some` of the feasible set's
+/// width ([`feasible_width`], rad/s; NaN where not computed) where feasible, `None` where not.
+type Slack = Option<f64>;
+
 /// The contact parameters (with their key) whose feasibility was evaluated while refining one
-/// patch, newest overwriting oldest: a bisection of a feasible range's end starts from the
-/// tightest bracket they give ([`Evaluated::narrow`]). The golden section of the energy runs
-/// first and converges onto the end where the energy is least, so that end's bisection then
-/// has (almost) nothing left to do.
+/// patch, newest overwriting oldest: a search of a feasible range's end starts from the
+/// tightest bracket they give ([`Evaluated::narrow`]).
 #[derive(Debug, Clone, Copy)]
 struct Evaluated {
-    at: [(f64, Key, bool); EVALUATED_CAPACITY],
+    at: [(f64, Key, Slack); EVALUATED_CAPACITY],
     len: usize,
     next: usize,
 }
@@ -1500,7 +1563,7 @@ struct Evaluated {
 impl Default for Evaluated {
     fn default() -> Self {
         Evaluated {
-            at: [(0.0, (0, 0), false); EVALUATED_CAPACITY],
+            at: [(0.0, (0, 0), None); EVALUATED_CAPACITY],
             len: 0,
             next: 0,
         }
@@ -1508,30 +1571,30 @@ impl Default for Evaluated {
 }
 
 impl Evaluated {
-    fn record(&mut self, s: f64, key: Key, feasible: bool) {
-        self.at[self.next] = (s, key, feasible);
+    fn record(&mut self, s: f64, key: Key, slack: Slack) {
+        self.at[self.next] = (s, key, slack);
         self.next = (self.next + 1) % EVALUATED_CAPACITY;
         self.len = (self.len + 1).min(EVALUATED_CAPACITY);
     }
 
     /// A bracket `(inside, outside)` within the given one, `key` feasible at the first and
     /// infeasible at the second: the nearest known infeasible parameter to `inside`, and the
-    /// known feasible one nearest to it on `inside`'s side.
-    fn narrow(&self, key: Key, inside: f64, outside: f64) -> (f64, f64) {
+    /// known feasible one nearest to it on `inside`'s side (with its slack, if known).
+    fn narrow(&self, key: Key, inside: f64, outside: f64) -> ((f64, Slack), f64) {
         let toward = outside - inside;
         let distance = |s: f64| (s - inside) * toward.signum();
         let (mut out_at, mut out_s) = (toward.abs(), outside);
-        for &(s, k, feasible) in &self.at[..self.len] {
+        for &(s, k, slack) in &self.at[..self.len] {
             let d = distance(s);
-            if k == key && !feasible && d > 0.0 && d < out_at {
+            if k == key && slack.is_none() && d > 0.0 && d < out_at {
                 (out_at, out_s) = (d, s);
             }
         }
-        let (mut in_at, mut in_s) = (0.0, inside);
-        for &(s, k, feasible) in &self.at[..self.len] {
+        let (mut in_at, mut in_s) = (0.0, (inside, None));
+        for &(s, k, slack) in &self.at[..self.len] {
             let d = distance(s);
-            if k == key && feasible && d > in_at && d < out_at {
-                (in_at, in_s) = (d, s);
+            if k == key && slack.is_some() && d > in_at && d < out_at {
+                (in_at, in_s) = (d, (s, slack));
             }
         }
         (in_s, out_s)
@@ -1577,88 +1640,291 @@ impl RowRefiner<'_, '_> {
             .ctx
             .candidate(self.patch, s, key)
             .filter(|c| c.optimum.is_some());
-        self.evaluated.borrow_mut().record(s, key, found.is_some());
+        let slack = found.as_ref().map(|c| feasible_width(&c.intervals));
+        self.evaluated.borrow_mut().record(s, key, slack);
         found
     }
 
-    /// Bisect between a feasible `inside` and an infeasible `outside` parameter, from the
-    /// tightest bracket already evaluated ([`Evaluated::narrow`]); offer the feasible end.
-    /// `at_inside` is the candidate at `inside` if the caller has it (a candidate is a
-    /// function of the parameter and key, so it is not evaluated again). Returns the feasible
-    /// end found.
-    fn bisect_end(
+    /// The end of a feasible range between a feasible `inside` and an infeasible `outside`
+    /// parameter, from the tightest bracket already evaluated ([`Evaluated::narrow`]), to
+    /// [`END_TOLERANCE_FACTOR`] of the tolerance, with its candidate and energy (`+∞` if the
+    /// candidate is lost) and the infeasible parameter next to it. `at_inside` is the candidate at `inside`
+    /// if the caller has it (a candidate is a function of the parameter and key, so it is not
+    /// evaluated again).
+    ///
+    /// The feasible set's width ([`feasible_width`]) falls to zero at the end, about linearly:
+    /// each step is the secant's zero through the two feasible points nearest the end (regula
+    /// falsi on the feasible side, where the slack is known), kept a quarter tolerance inside
+    /// the bracket; a secant pointing past the known infeasible end steps a quarter tolerance
+    /// short of it instead, and a bracket that did not halve over two steps is halved.
+    fn find_end(
         &self,
         key: Key,
         inside: f64,
         outside: f64,
         at_inside: Option<Candidate>,
-        best: &mut Option<Candidate>,
-    ) -> f64 {
-        let (narrow_inside, mut outside) = self.evaluated.borrow().narrow(key, inside, outside);
+    ) -> RunEnd {
+        let ((narrow_inside, narrow_slack), mut outside) =
+            self.evaluated.borrow().narrow(key, inside, outside);
         let mut at_inside = at_inside.filter(|_| narrow_inside == inside);
-        let mut inside = narrow_inside;
-        for _ in 0..MAX_BISECTIONS {
+        let slack_inside = at_inside
+            .as_ref()
+            .map(|c| feasible_width(&c.intervals))
+            .or(narrow_slack);
+        // The innermost feasible points with their slack: `near` nearest the end, `far` before.
+        let mut near = (narrow_inside, slack_inside.unwrap_or(f64::NAN));
+        let mut far: Option<(f64, f64)> = None;
+        let tolerance = self.tolerance * END_TOLERANCE_FACTOR;
+        // The fraction of the estimated distance to the end left short of it: a quarter as
+        // large after a feasible step, four times after a step past the end (at most a halving).
+        let mut short = INITIAL_SHORT_FRACTION;
+        // Where the slack jumps rather than vanishing, the end is bisected to the tolerance
+        // alone (as the energy's refinement has it): no cheap steps lead closer.
+        let mut jumps = false;
+        for _ in 0..MAX_END_STEPS {
+            let inside = near.0;
+            let width = (outside - inside).abs();
             let mid = 0.5 * (inside + outside);
-            if (outside - inside).abs() <= self.tolerance || mid == inside || mid == outside {
+            let enough = if jumps { self.tolerance } else { tolerance };
+            if width <= enough || mid == inside || mid == outside {
                 break;
             }
-            let feasible = self.ctx.key_feasible(self.patch, mid, key);
-            self.evaluated.borrow_mut().record(mid, key, feasible);
-            if feasible {
+            let toward = (outside - inside).signum();
+            // The estimated distance from `near` to the slack's zero (secant through the two
+            // feasible points nearest the end; the slack must fall toward the end).
+            let remaining = far.and_then(|(s2, w2)| {
+                let (s1, w1) = near;
+                if !(w1.is_finite() && w2.is_finite()) {
+                    return None;
+                }
+                // A slack not falling toward the end jumps there (below).
+                jumps |= w2 <= w1;
+                (w2 > w1).then(|| w1 * (s1 - s2).abs() / (w2 - w1))
+            });
+            let guess = match remaining {
+                // Within half the tolerance of the end: close the bracket there.
+                Some(r) if r < 0.5 * tolerance => inside + 0.5 * tolerance * toward,
+                // The slack does not vanish within the bracket: it jumps to infeasible here
+                // (the key stops existing, or the set empties at once), so bisect.
+                Some(r) if r >= width => {
+                    jumps = true;
+                    mid
+                }
+                Some(r) => inside + (1.0 - short) * r * toward,
+                None => mid,
+            };
+            let guess = if (guess - inside) * toward > 0.0 && (outside - guess) * toward > 0.0 {
+                guess
+            } else {
+                mid
+            };
+            let slack = self.ctx.key_slack(self.patch, guess, key);
+            self.evaluated.borrow_mut().record(guess, key, slack);
+            match slack {
+                Some(w) => {
+                    far = Some(near);
+                    near = (guess, w);
+                    at_inside = None;
+                    short = (0.25 * short).max(MIN_SHORT_FRACTION);
+                }
+                None => {
+                    outside = guess;
+                    short = (4.0 * short).min(0.5);
+                }
+            }
+        }
+        let inside = near.0;
+        let candidate = at_inside.or_else(|| self.feasible(inside, key));
+        let energy = energy_of(candidate.as_ref());
+        RunEnd {
+            inside: (inside, energy),
+            outside,
+            candidate,
+        }
+    }
+
+    /// A feasible range found from one feasible parameter: both ends by [`Self::find_end`]
+    /// towards the infeasible `a` and `b`, then the energy's minimum between the ends.
+    fn refine_range(&self, key: Key, found: f64, a: f64, b: f64, best: &mut Option<Candidate>) {
+        let at_found = self.feasible(found, key);
+        let energy = energy_of(at_found.as_ref());
+        if let Some(c) = &at_found {
+            Self::offer(c.clone(), best);
+        }
+        let lo = self.find_end(key, found, a.min(b), at_found.clone());
+        let hi = self.find_end(key, found, a.max(b), at_found);
+        let (lo_point, hi_point) = (lo.inside, hi.inside);
+        for c in [lo.candidate, hi.candidate].into_iter().flatten() {
+            Self::offer(c, best);
+        }
+        self.minimize_energy(key, lo_point, (found, energy), hi_point, best);
+    }
+
+    /// The energy's least value on `[a.0, b.0]` around `x` (each a parameter with its energy,
+    /// J, `+∞` where infeasible; `x` no higher than a sampled neighbour, the bracket's end
+    /// either a sample or a feasible range's end), offered: where an end is lower than `x`,
+    /// one evaluation a tolerance inside it shows whether the least energy is at that end (for
+    /// a unimodal energy, a value above the end's puts the minimiser within the tolerance of
+    /// it); otherwise Brent's method ([`brent_min`]) on the bracket that holds the minimum.
+    fn minimize_energy(
+        &self,
+        key: Key,
+        a: Point,
+        x: Point,
+        b: Point,
+        best: &mut Option<Candidate>,
+    ) {
+        if b.0 <= a.0 {
+            return;
+        }
+        // The least-energy candidate met: the minimum is one of the evaluated points, usually
+        // this one, which then is not evaluated again.
+        let least: std::cell::RefCell<Option<(f64, f64, Candidate)>> = Default::default();
+        let energy = |s: f64| {
+            let found = self.feasible(s, key);
+            let e = energy_of(found.as_ref());
+            let mut least = least.borrow_mut();
+            if let Some(c) = found.filter(|_| least.as_ref().is_none_or(|l| e < l.1)) {
+                *least = Some((s, e, c));
+            }
+            e
+        };
+        let mut brackets: [Option<(Point, Point, Point)>; 2] = [None, None];
+        for (k, (end, toward)) in [(a, x.0), (b, x.0)].into_iter().enumerate() {
+            let room = (toward - end.0).abs();
+            if end.1 >= x.1 || room <= self.tolerance {
+                continue;
+            }
+            let probe = end.0 + self.tolerance.copysign(toward - end.0);
+            let e = energy(probe);
+            if e < end.1 {
+                // Lower a tolerance inside: the minimum lies between the end and `x`.
+                let (lo, hi) = if end.0 < toward { (end, x) } else { (x, end) };
+                brackets[k] = Some((lo, (probe, e), hi));
+            }
+        }
+        if x.1 <= a.1 && x.1 <= b.1 {
+            brackets[0] = Some((a, x, b));
+        }
+        for (lo, at, hi) in brackets.into_iter().flatten() {
+            let _ = brent_min(energy, lo, at, hi, self.tolerance);
+        }
+        if let Some((_, _, c)) = least.into_inner() {
+            Self::offer(c, best);
+        }
+    }
+
+    /// Where the run's least energy is at one of its ends, the refinement's plan as a golden
+    /// section of the energy over the sample's bracket followed by a bisection of that end (the
+    /// planner's contract: the plan's numbers as that refinement gives them, energy to 1e-9 J),
+    /// without evaluating most of their points: the end is known to [`END_TOLERANCE_FACTOR`] of
+    /// the tolerance ([`Self::find_end`]), so a point's feasibility is known outside that
+    /// sliver, and for a unimodal energy whose value a tolerance inside the end is above the
+    /// end's, of two feasible points the one nearer the end is the lower unless both lie
+    /// within that tolerance. Only the points not so decided, and the two answers, are
+    /// evaluated. Offers both answers and returns the side (0 low, 1 high) it covered, or
+    /// `None` where the least energy is not shown to be at exactly one end.
+    fn replay_at_end(
+        &self,
+        key: Key,
+        run: &RunAround,
+        best: &mut Option<Candidate>,
+    ) -> Option<usize> {
+        let (s, e) = run.sample;
+        // Exactly one side lower than the sample, and that side a range's end.
+        let mut lower = (0..2).filter(|&k| run.sides[k].1 < e);
+        let (Some(k), None) = (lower.next(), lower.next()) else {
+            return None;
+        };
+        let end = run.sides[k];
+        run.outside[k]?;
+        let toward = (s - end.0).signum();
+        let probe = end.0 + self.tolerance * toward;
+        if (s - end.0).abs() <= self.tolerance
+            || energy_of(self.feasible(probe, key).as_ref()) < end.1
+        {
+            return None;
+        }
+        // Feasible on [lo_in, hi_in], infeasible outside [lo_out, hi_out].
+        let side = |j: usize| match run.outside[j] {
+            Some(out) => (run.sides[j].0, out),
+            None => (
+                run.sides[j].0,
+                run.sides[j].0 + f64::INFINITY * if j == 0 { -1.0 } else { 1.0 },
+            ),
+        };
+        let ((lo_in, lo_out), (hi_in, hi_out)) = (side(0), side(1));
+        // Points evaluated for real (parameter, energy), the latest REPLAY_MEMORY of them.
+        let known = std::cell::RefCell::new(([(f64::NAN, 0.0); REPLAY_MEMORY], 0_usize));
+        let real = |x: f64| {
+            let (points, count) = &mut *known.borrow_mut();
+            if let Some(&(_, e)) = points.iter().find(|p| p.0 == x) {
+                return e;
+            }
+            let e = energy_of(self.feasible(x, key).as_ref());
+            points[*count % REPLAY_MEMORY] = (x, e);
+            *count += 1;
+            e
+        };
+        let feasible = |x: f64| -> bool {
+            if x >= lo_in && x <= hi_in {
+                true
+            } else if x <= lo_out || x >= hi_out {
+                false
+            } else {
+                real(x).is_finite()
+            }
+        };
+        // The golden section's evaluated points with their feasibility, as it records them.
+        let section = std::cell::RefCell::new(Evaluated::default());
+        let seen = |x: f64| {
+            let mut section = section.borrow_mut();
+            if !section.at[..section.len].iter().any(|p| p.0 == x) {
+                section.record(x, key, feasible(x).then_some(f64::NAN));
+            }
+        };
+        let le = |c: f64, d: f64| {
+            seen(c);
+            seen(d);
+            match (feasible(c), feasible(d)) {
+                (false, false) | (true, false) => true,
+                (false, true) => false,
+                (true, true) => {
+                    let decided = if k == 0 {
+                        (d >= lo_in + self.tolerance).then_some(true)
+                    } else {
+                        (c <= hi_in - self.tolerance).then_some(false)
+                    };
+                    decided.unwrap_or_else(|| real(c) <= real(d))
+                }
+            }
+        };
+        let s_best = golden_section_by(le, run.bracket.0, run.bracket.1, self.tolerance);
+        if let Some(c) = self.feasible(s_best, key) {
+            Self::offer(c, best);
+        }
+        // Then the bisection of that end, from the tightest bracket the section gave.
+        let section = section.into_inner();
+        let s_out = if k == 0 { run.bracket.0 } else { run.bracket.1 };
+        let ((narrow_inside, _), mut out) = section.narrow(key, s, s_out);
+        let mut at_inside = run.sample_candidate.filter(|_| narrow_inside == s).cloned();
+        let mut inside = narrow_inside;
+        for _ in 0..MAX_BISECTIONS {
+            let mid = 0.5 * (inside + out);
+            if (out - inside).abs() <= self.tolerance || mid == inside || mid == out {
+                break;
+            }
+            if feasible(mid) {
                 inside = mid;
                 at_inside = None;
             } else {
-                outside = mid;
+                out = mid;
             }
         }
         if let Some(c) = at_inside.or_else(|| self.feasible(inside, key)) {
             Self::offer(c, best);
         }
-        inside
-    }
-
-    /// A feasible range found from one feasible parameter: both ends by bisection towards the
-    /// infeasible `a` and `b`, then the energy's minimum between the ends by golden section.
-    fn refine_range(&self, key: Key, found: f64, a: f64, b: f64, best: &mut Option<Candidate>) {
-        let at_found = self.feasible(found, key);
-        if let Some(c) = &at_found {
-            Self::offer(c.clone(), best);
-        }
-        let lo = self.bisect_end(key, found, a.min(b), at_found.clone(), best);
-        let hi = self.bisect_end(key, found, a.max(b), at_found, best);
-        self.minimize_energy(key, lo, hi, best);
-    }
-
-    /// Golden-section minimum of the energy on `[a, b]` (infeasible counts as +∞).
-    fn minimize_energy(&self, key: Key, a: f64, b: f64, best: &mut Option<Candidate>) {
-        if b <= a {
-            return;
-        }
-        // The least-energy candidate met: the section's answer is one of its evaluated points,
-        // usually this one, which then is not evaluated again.
-        let mut least: Option<(f64, f64, Candidate)> = None;
-        let energy = |s: f64| {
-            let found = self.feasible(s, key);
-            let e = found
-                .as_ref()
-                .and_then(|c| c.optimum.map(|o| o.1))
-                .unwrap_or(f64::INFINITY);
-            if let Some(c) = found.filter(|_| least.as_ref().is_none_or(|l| e < l.1)) {
-                least = Some((s, e, c));
-            }
-            e
-        };
-        let s_best = golden_section_min(energy, a, b, self.tolerance);
-        let at_best = match least {
-            Some((s, _, c)) if s == s_best => {
-                self.evaluated.borrow_mut().record(s, key, true);
-                Some(c)
-            }
-            _ => self.feasible(s_best, key),
-        };
-        if let Some(c) = at_best {
-            Self::offer(c, best);
-        }
+        Some(k)
     }
 
     /// The margin of sample `j` for `key`, computed on first use and kept in `values`
@@ -1723,17 +1989,47 @@ impl RowRefiner<'_, '_> {
                     if let Some(c) = here_candidate {
                         Self::offer(c.clone(), best);
                     }
-                    // The run's best sample: golden section between its neighbours (first, so
-                    // that the bisections below start from the brackets it evaluated).
-                    let better = |v: KeyValue| matches!(v, KeyValue::Feasible(f) if f < e);
-                    if !better(left) && !better(right) {
-                        self.minimize_energy(key, s_left.unwrap_or(s), s_right.unwrap_or(s), best);
+                    // Ends of the feasible run; each side of the bracket of the run's best
+                    // sample is a feasible neighbour, the run's end or (at an open patch's
+                    // end) the sample itself.
+                    let mut sides = [(s, e); 2];
+                    let mut ends: [Option<RunEnd>; 2] = [None, None];
+                    for (k, (side, s_out)) in
+                        [(left, s_left), (right, s_right)].into_iter().enumerate()
+                    {
+                        sides[k] = match (side, s_out) {
+                            (KeyValue::Feasible(f), Some(s_out)) => (s_out, f),
+                            (_, Some(s_out)) => {
+                                let end = self.find_end(key, s, s_out, here_candidate.cloned());
+                                let inside = end.inside;
+                                ends[k] = Some(end);
+                                inside
+                            }
+                            (_, None) => (s, e),
+                        };
                     }
-                    // Ends of the feasible run.
-                    for (side, s_out) in [(left, s_left), (right, s_right)] {
-                        if let (false, Some(s_out)) = (matches!(side, KeyValue::Feasible(_)), s_out)
-                        {
-                            let _ = self.bisect_end(key, s, s_out, here_candidate.cloned(), best);
+                    // The run's best sample: the energy's minimum between its neighbours.
+                    let better = |v: KeyValue| matches!(v, KeyValue::Feasible(f) if f < e);
+                    let mut covered = None;
+                    if !better(left) && !better(right) {
+                        let bracket = (s_left.unwrap_or(s), s_right.unwrap_or(s));
+                        let run = RunAround {
+                            bracket,
+                            sample: (s, e),
+                            sample_candidate: here_candidate,
+                            sides,
+                            outside: [0, 1].map(|k| ends[k].as_ref().map(|end| end.outside)),
+                        };
+                        covered = self.replay_at_end(key, &run, best);
+                        if covered.is_none() {
+                            self.minimize_energy(key, sides[0], (s, e), sides[1], best);
+                        }
+                    }
+                    for (k, end) in ends.into_iter().enumerate() {
+                        if let Some(c) = end.and_then(|end| end.candidate) {
+                            if covered != Some(k) {
+                                Self::offer(c, best);
+                            }
                         }
                     }
                 }
