@@ -5,6 +5,16 @@
 //! and the forward model with one group of sources at a time.
 //!
 //! `cargo run --release -p batting-sim --example forecast_truth -- OBJECT POLICY N [SEED]`
+//!
+//! Each line also has the true contact (`contact_feature`, `bat_distance`, `line_contact`, the
+//! turn of its normal from the planned one `normal_turn`, rad) beside the forward model's
+//! contact at `x` (`model_bat_distance`) and the forecast's (`forecast_bat_distance`: mean,
+//! std). Options, by environment variable:
+//! - `FT_SAMPLES=1`: every Monte Carlo draw's `[[m_x, m_y, a], angle, restitution]` (`samples`);
+//! - `FT_CONDITIONAL=1`: `conditional`, the success share with each group of sources held at
+//!   its realised value and the others drawn conditional on it ([`conditional_success`]);
+//!   `FT_CONDITIONAL=loo`: the other way round (the group drawn, every other source held);
+//!   `FT_MAX_P=P`: only for plans forecast below `P`.
 
 use batting::scenario::Scenario;
 use batting::uncertainty::{forward_model, Source, SOURCES};
@@ -81,11 +91,14 @@ fn main() {
         x[1] = truth_at_hit.position.y - o.position.y;
         x[2] = truth_at_hit.velocity.x - o.velocity.x;
         x[3] = truth_at_hit.velocity.y - o.velocity.y;
-        x[4] = truth_at_hit.angle - o.angle;
+        // Wrapped to (−π, π]: a turn of 2π is the same body.
+        let turn = truth_at_hit.angle - o.angle;
+        x[4] = turn - std::f64::consts::TAU * (turn / std::f64::consts::TAU).round();
         x[5] = truth_at_hit.angular_velocity - o.angular_velocity;
         let r = &executed.record;
         x[6] = r.theta_error[0] + world.bat_offsets[0];
-        x[7] = r.theta_error[1] + world.bat_offsets[1];
+        x[7] = r.theta_error[1] + world.truth.arm.joint_offsets[1];
+        x[17] = world.truth.arm.bat_mount_error;
         x[8] = r.theta_dot_error[0];
         x[9] = r.theta_dot_error[1];
         x[11] = t.restitution - exp.problem.restitution;
@@ -137,6 +150,7 @@ fn main() {
             batting::uncertainty::forward::BodyContact::Fixed(v) => Some(v),
             _ => None,
         };
+        let mut samples = Vec::new();
         for _ in 0..DRAWS {
             let zv =
                 nalgebra::SVector::<f64, SOURCES>::from_fn(|_, _| StandardNormal.sample(&mut rng));
@@ -169,7 +183,16 @@ fn main() {
                 }
                 _ => false,
             };
-            if good(m.landing(&y)) {
+            let drawn = m.landing(&y);
+            if std::env::var_os("FT_SAMPLES").is_some() {
+                let round = |v: f64| (v * 1e4).round() / 1e4;
+                samples.push(json!([
+                    drawn.map(|l| [round(l.miss.x), round(l.miss.y), round(l.bat_distance)]),
+                    round(y[4]),
+                    round(y[11]),
+                ]));
+            }
+            if good(drawn) {
                 hits += 1;
                 if was_switched {
                     switched_hits += 1;
@@ -179,12 +202,48 @@ fn main() {
                 fixed_hits += 1;
             }
         }
+        let max_p: f64 = std::env::var("FT_MAX_P")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1.0);
+        let conditional = if std::env::var_os("FT_CONDITIONAL").is_some()
+            && exec.success_probability.unwrap_or(0.0) < max_p
+        {
+            let good = |l: Option<batting::uncertainty::forward::Landing<f64>>| {
+                let arm = &exp.problem.arm;
+                l.is_some_and(|l| {
+                    l.bat_distance > arm.l2
+                        && l.bat_distance <= arm.l2 + arm.lb
+                        && l.miss.x.hypot(l.miss.y) < used.success_radius
+                })
+            };
+            let turned = |y: &[f64; SOURCES]| {
+                let mut m = model.clone();
+                if !vertices.is_empty() {
+                    let turn = batting::math::rotation(p.object_at_impact.angle + y[4]);
+                    if let Some(v) = vertices.iter().min_by(|a, b| {
+                        let h = |v: &batting::math::Vec2| p.contact_normal.dot(&(turn * v));
+                        h(a).total_cmp(&h(b))
+                    }) {
+                        m.contact = batting::uncertainty::forward::BodyContact::Fixed(*v);
+                    }
+                }
+                good(m.landing(y))
+            };
+            let leave_one_out = std::env::var("FT_CONDITIONAL").is_ok_and(|v| v == "loo");
+            conditional_success(&sigma, &x, index, &turned, leave_one_out)
+        } else {
+            serde_json::Value::Null
+        };
         let names: Vec<&str> = Source::ALL.iter().map(|s| s.key()).collect();
         println!(
             "{}",
             json!({
                 "index": index,
                 "p": exec.success_probability,
+                "conditional": conditional,
+                "samples": samples,
+                "object_cov": (0..6).map(|i| (0..6).map(|j| fc.object_covariance[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
                 "p_mc": hits as f64 / DRAWS as f64,
                 "p_mc_fixed": fixed_hits as f64 / DRAWS as f64,
                 "mc_switched": switched as f64 / DRAWS as f64,
@@ -200,7 +259,98 @@ fn main() {
                 "sources": names,
                 "cov": [[fc.landing_covariance[(0, 0)], fc.landing_covariance[(0, 1)]], [fc.landing_covariance[(1, 0)], fc.landing_covariance[(1, 1)]]],
                 "contact_feature": format!("{:?}", struck.contact.feature),
+                "bat_distance": struck.contact.bat_distance,
+                "line_contact": struck.contact.line_contact.is_some(),
+                "normal_turn": p.contact_normal.perp(&struck.contact.normal).asin(),
+                "model_bat_distance": model.landing(&x).map(|l| l.bat_distance),
+                "forecast_bat_distance": [fc.bat_distance, fc.bat_distance_std],
             })
         );
     }
+}
+
+/// Draws per trial and group of the conditional Monte Carlo.
+const CONDITIONAL_DRAWS: usize = 300;
+
+/// The groups of sources held at their realised values in [`conditional_success`].
+const CONDITIONAL_GROUPS: [(&str, &[usize]); 13] = [
+    ("none", &[]),
+    ("object_position", &[0, 1]),
+    ("object_velocity", &[2, 3]),
+    ("angle", &[4]),
+    ("spin", &[5]),
+    ("angle_spin", &[4, 5]),
+    ("object", &[0, 1, 2, 3, 4, 5]),
+    ("arm", &[6, 7, 8, 9, 17]),
+    ("restitution", &[11]),
+    ("friction", &[12]),
+    ("air", &[13, 14]),
+    ("mass", &[15, 16]),
+    (
+        "all_but_angle",
+        &[0, 1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17],
+    ),
+];
+
+/// For each group `G`: the share of draws that succeed with the sources of `G` held at their
+/// realised values `x` and the others drawn from their Gaussian conditional on them
+/// (`x_r | x_G ~ N(Σ_rG Σ_GG⁻¹ x_G, Σ_rr − Σ_rG Σ_GG⁻¹ Σ_Gr)`), common random numbers across
+/// groups. If the forecast's joint distribution is the realised one, the average over trials
+/// of each group's share equals the average of `none`'s.
+fn conditional_success(
+    sigma: &nalgebra::SMatrix<f64, SOURCES, SOURCES>,
+    x: &[f64; SOURCES],
+    index: u64,
+    success: &dyn Fn(&[f64; SOURCES]) -> bool,
+    leave_one_out: bool,
+) -> serde_json::Value {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(index ^ 0x5eed);
+    let z: Vec<nalgebra::SVector<f64, SOURCES>> = (0..CONDITIONAL_DRAWS)
+        .map(|_| nalgebra::SVector::from_fn(|_, _| StandardNormal.sample(&mut rng)))
+        .collect();
+    let mut out = serde_json::Map::new();
+    for (name, held) in CONDITIONAL_GROUPS {
+        // Leave one out: hold every source but the group's.
+        let complement: Vec<usize> = (0..SOURCES).filter(|k| !held.contains(k)).collect();
+        let g: &[usize] = if leave_one_out { &complement } else { held };
+        let rest: Vec<usize> = (0..SOURCES).filter(|k| !g.contains(k)).collect();
+        let sub = |rows: &[usize], cols: &[usize]| {
+            nalgebra::DMatrix::from_fn(rows.len(), cols.len(), |i, j| sigma[(rows[i], cols[j])])
+        };
+        let s_gg = sub(g, g);
+        let s_rg = sub(&rest, g);
+        let s_rr = sub(&rest, &rest);
+        let xg = nalgebra::DVector::from_iterator(g.len(), g.iter().map(|&k| x[k]));
+        let (mean, cov) = if g.is_empty() {
+            (nalgebra::DVector::zeros(rest.len()), s_rr)
+        } else {
+            let Some(inv) =
+                (s_gg + nalgebra::DMatrix::identity(g.len(), g.len()) * 1e-30).try_inverse()
+            else {
+                continue;
+            };
+            (&s_rg * &inv * &xg, &s_rr - &s_rg * &inv * s_rg.transpose())
+        };
+        let cov = (&cov + cov.transpose()) * 0.5
+            + nalgebra::DMatrix::identity(rest.len(), rest.len()) * 1e-24;
+        let Some(chol) = cov.cholesky() else {
+            continue;
+        };
+        let l = chol.l();
+        let mut hits = 0usize;
+        for zk in &z {
+            let zr = nalgebra::DVector::from_iterator(rest.len(), rest.iter().map(|&k| zk[k]));
+            let yr = &mean + &l * zr;
+            let mut y = *x;
+            for (i, &k) in rest.iter().enumerate() {
+                y[k] = yr[i];
+            }
+            hits += usize::from(success(&y));
+        }
+        out.insert(
+            name.to_string(),
+            json!(hits as f64 / CONDITIONAL_DRAWS as f64),
+        );
+    }
+    serde_json::Value::Object(out)
 }
