@@ -241,6 +241,10 @@ pub(crate) struct Workspace {
     boundary: Option<BoundarySamples>,
     /// The hit times in reach of the last plan, in scan order, with their samples.
     hits: Vec<HitRows>,
+    /// The scan samples into these rows first: a hit time without a feasible sample leaves
+    /// them here for the next one (its slot stays unsampled, to be sampled again only if the
+    /// refinement reaches it), one with a feasible sample trades them for its slot's.
+    scan: SampledRows,
     scratch: RefineScratch,
 }
 
@@ -259,12 +263,10 @@ impl Workspace {
             .count();
         while self.hits.len() < in_reach {
             let mut hit = HitRows::default();
-            hit.sampled.shape_for(boundary);
-            for x in hit.sampled.rows.iter_mut().flat_map(|r| r.slots.iter_mut()) {
-                x.candidates.reserve_exact(CANDIDATES_PER_SAMPLE);
-            }
+            hit.sampled.reserve_for(boundary);
             self.hits.push(hit);
         }
+        self.scan.reserve_for(boundary);
     }
 }
 
@@ -679,6 +681,17 @@ struct SampledRows {
 }
 
 impl SampledRows {
+    /// [`SampledRows::shape_for`], every slot with room for [`CANDIDATES_PER_SAMPLE`]
+    /// candidates (a warm planner's buffers).
+    fn reserve_for(&mut self, boundary: &BoundarySamples) {
+        self.shape_for(boundary);
+        for x in self.rows.iter_mut().flat_map(|r| r.slots.iter_mut()) {
+            if x.candidates.capacity() < CANDIDATES_PER_SAMPLE {
+                x.candidates.reserve_exact(CANDIDATES_PER_SAMPLE);
+            }
+        }
+    }
+
     /// Give every patch of `boundary` its row of slots (no-op when they are there already).
     fn shape_for(&mut self, boundary: &BoundarySamples) {
         self.rows
@@ -2058,6 +2071,7 @@ impl Problem {
         let Workspace {
             boundary,
             hits,
+            scan,
             scratch,
         } = ws;
         let Some(boundary) = boundary.as_ref() else {
@@ -2104,10 +2118,19 @@ impl Problem {
                 proven += 1;
                 continue;
             }
-            ctx.sample_rows_into(boundary, true, &mut slot.sampled);
-            slot.sampled_with_prefilter = true;
-            total.merge(&slot.sampled.counts);
-            let feasible = slot.sampled.counts.feasible();
+            ctx.sample_rows_into(boundary, true, scan);
+            total.merge(&scan.counts);
+            let feasible = scan.counts.feasible();
+            if feasible > 0 {
+                std::mem::swap(&mut slot.sampled, scan);
+                slot.sampled_with_prefilter = true;
+            } else {
+                // No feasible sample: the rows are left in `scan` for the next hit time, and
+                // the refinement below samples this one again (without the prefilter, which
+                // its refinement would undo anyway) only if it gets here. Its counts read 0
+                // feasible, as sampled.
+                slot.sampled.counts = StageCounts::default();
+            }
             if feasible >= self.settings.min_feasible_states.max(1) {
                 chosen = Some((index, true));
                 break;
