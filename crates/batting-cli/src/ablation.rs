@@ -22,7 +22,7 @@ use std::time::Instant;
 #[derive(clap::Args, Debug, Clone)]
 pub struct AblationArgs {
     /// The trial options, as for `batting trials`; `--world` is set by the ablation itself
-    /// and must be left at its default. Use `--policy replan` for the README's table.
+    /// and must be left at its default. The policy defaults to `replan`, as the README's table.
     #[command(flatten)]
     pub common: CommonArgs,
     /// Throws per row (every row flies the same throws).

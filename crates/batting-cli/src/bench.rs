@@ -43,8 +43,11 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 /// paper's noise, on all cores (trials/s, seconds, threads).
 fn trials_throughput(n: u64) -> Option<(f64, f64, usize)> {
     let scenario = Scenario::builtin("pingpong").ok()?;
-    let exp =
-        batting_sim::trial::Experiment::new(&scenario, batting_sim::SimSettings::default()).ok()?;
+    let settings = batting_sim::SimSettings {
+        policy: batting_sim::Policy::Paper,
+        ..batting_sim::SimSettings::default()
+    };
+    let exp = batting_sim::trial::Experiment::new(&scenario, settings).ok()?;
     let t = Instant::now();
     let records = batting_sim::montecarlo::run_trials(&exp, 1, n, &|| {});
     let secs = t.elapsed().as_secs_f64();

@@ -194,14 +194,17 @@ fn run_calibration(args: &PlotArgs, format: ImageFormat, out: &Path) -> Result<u
                         .into(),
                 ));
             }
-            let policy = t.policy.as_deref().unwrap_or("paper");
+            let policy = t
+                .policy
+                .as_deref()
+                .unwrap_or(batting_sim::Policy::DEFAULT_NAME);
             let options = TrialOptions {
                 object: t.object.clone(),
                 scenario: args.scenario.clone(),
                 policy: policy
                     .split(',')
                     .next()
-                    .unwrap_or("paper")
+                    .unwrap_or(batting_sim::Policy::DEFAULT_NAME)
                     .trim()
                     .to_string(),
                 noise: t.noise.clone().unwrap_or_else(|| "paper".into()),

@@ -13,8 +13,8 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 /// `batting serve`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ServeArgs {
-    /// The robot's belief, as for `batting trial`: object or scenario, policy (paper or
-    /// replan), noise (what the estimator assumes), drag, latency, prediction.
+    /// The robot's belief, as for `batting trial`: object or scenario, policy (replan, the
+    /// default, or paper), noise (what the estimator assumes), drag, latency, prediction.
     #[command(flatten)]
     pub common: CommonArgs,
     /// Serve one TCP client at a time on this loopback address (e.g. 127.0.0.1:7878; port 0

@@ -28,11 +28,11 @@ pub struct CommonArgs {
     /// A scenario (built-in name or .toml/.json file) giving object, arm, target, restitution.
     #[arg(long)]
     pub scenario: Option<String>,
-    /// paper (plan once when the estimate converges), replan (replan at every frame until the
-    /// swing starts), perfect (replan from the true state: an upper bound) or oracle (perfect
+    /// replan (the default: replan at every frame, during the swing too), paper (the paper's
+    /// Table II: plan once when the estimate converges), perfect (replan from the true state: an upper bound) or oracle (perfect
     /// that also knows the trial's true world: an upper bound). `batting trials` takes a
     /// comma-separated list and compares the policies on the same throws.
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = batting_sim::Policy::DEFAULT_NAME)]
     pub policy: String,
     /// The world: lab (every difference from the robot's belief on), ideal (the truth is the
     /// belief, drag only), or a comma-separated list of restitution, drag, magnus, friction,

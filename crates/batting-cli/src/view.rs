@@ -30,8 +30,8 @@ pub struct ViewArgs {
     /// Trial index under that seed.
     #[arg(long, default_value_t = 0)]
     pub index: u64,
-    /// paper, replan or perfect.
-    #[arg(long, default_value = "paper")]
+    /// replan (the default), paper, perfect or oracle.
+    #[arg(long, default_value = batting_sim::Policy::DEFAULT_NAME)]
     pub policy: String,
     /// Sensing and actuation errors: paper, none, or a factor.
     #[arg(long, default_value = "paper")]

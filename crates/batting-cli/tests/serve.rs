@@ -140,7 +140,17 @@ fn serve_replays_the_trials_plan_to_1e_12() {
 #[test]
 fn the_joint_reference_runs_at_500_hz_to_the_planned_hit() {
     let (obs, _) = planned_trial("pingpong", "paper");
-    let lines = serve(&obs, &["--object", "pingpong", "--deadline", "none"]);
+    let lines = serve(
+        &obs,
+        &[
+            "--object",
+            "pingpong",
+            "--policy",
+            "paper",
+            "--deadline",
+            "none",
+        ],
+    );
     let plan = last_plan(&lines).unwrap();
     let cmds = of_type(&lines, "command");
     let t: Vec<f64> = cmds.iter().map(|c| c["t"].as_f64().unwrap()).collect();
@@ -252,7 +262,8 @@ fn bad_lines_are_answered_with_their_line_and_field() {
 fn serve_listens_on_loopback_tcp() {
     let (obs, trial) = planned_trial("pingpong", "paper");
     let mut child = bin()
-        .args(["serve", "--object", "pingpong", "--deadline", "none"])
+        .args(["serve", "--object", "pingpong", "--policy", "paper"])
+        .args(["--deadline", "none"])
         .args(["--listen", "127.0.0.1:0"])
         .stderr(Stdio::piped())
         .spawn()
@@ -309,7 +320,15 @@ fn malformed(kind: usize, t: f64, last_frame: f64) -> String {
 fn a_hundred_thousand_lines_with_ten_percent_faults_are_all_answered_and_plan_the_same() {
     let (obs, _) = planned_trial("pingpong", "paper");
     let obs_lines: Vec<&str> = obs.lines().collect();
-    let clean = serve(&obs, &["--object", "pingpong", "--deadline", "none"]);
+    let paper = [
+        "--object",
+        "pingpong",
+        "--policy",
+        "paper",
+        "--deadline",
+        "none",
+    ];
+    let clean = serve(&obs, &paper);
     // The same plan, wherever its frame sits in the stream.
     let without_line = |p: &Value| {
         let mut p = p.clone();
@@ -362,7 +381,8 @@ fn a_hundred_thousand_lines_with_ten_percent_faults_are_all_answered_and_plan_th
     let input = lines.join("\n") + "\n";
 
     let mut child = bin()
-        .args(["serve", "--object", "pingpong", "--deadline", "none"])
+        .args(["serve", "--object", "pingpong", "--policy", "paper"])
+        .args(["--deadline", "none"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()

@@ -21,7 +21,8 @@ fn trials_json_has_the_issue_keys_and_counts_every_trial() {
         "trials", "--object", "pingpong", "--n", "16", "--seed", "4", "--json",
     ]));
     assert_eq!(j["trials"], 16);
-    assert_eq!(j["policy"], "paper");
+    // The default policy is `replan` (issue 9: the default loop is the best combination).
+    assert_eq!(j["policy"], "replan");
     assert_eq!(j["seed"], 4);
     let total: u64 = OUTCOMES
         .iter()

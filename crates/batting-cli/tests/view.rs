@@ -102,7 +102,7 @@ fn view_reports_bad_input_on_one_line() {
 
 #[test]
 fn trials_plot_counts_what_batting_trials_counts() {
-    let trace = tmp("paper.jsonl");
+    let trace = tmp("default-policy.jsonl");
     let plot = tmp("after-run.svg");
     let o = batting(&[
         "trials",
@@ -147,7 +147,7 @@ fn trials_plot_counts_what_batting_trials_counts() {
                 "the legend counts {k} for {key}"
             );
         }
-        assert!(svg.contains("paper: "), "the policy's legend");
+        assert!(svg.contains("replan: "), "the default policy's legend");
         assert!(svg.contains("0.1 m") && svg.contains("0.3 m"));
     }
     // The same trace with another object is refused, not drawn wrong.

@@ -90,11 +90,11 @@ fn column<'py>(
 /// (NaN where a trial has none). The options are the command line's (`world`: `lab`,
 /// `ideal` or components `C1,C2,...`; `aim`: `drag-free`, `estimated` or `oracle`;
 /// `replan_during_swing`: under `replan`, `perfect` and `oracle`, keep replanning after the
-/// swing began, default `True`, as `--replan-during-swing`); results depend only on
-/// (options, seed), not on `threads`.
+/// swing began, default `True`, as `--replan-during-swing`; `policy`: default `replan`, as
+/// `--policy`); results depend only on (options, seed), not on `threads`.
 #[pyfunction]
 #[pyo3(signature = (
-    object = None, *, scenario = None, n = 100, seed = 1, policy = "paper", noise = None,
+    object = None, *, scenario = None, n = 100, seed = 1, policy = "replan", noise = None,
     drag = "on", tracking = "dynamics", latency = 0.0052, prediction = "estimator",
     compensate_drag = false, edge_contacts = false, friction = 0.0, world = "lab",
     aim = "estimated", replan_during_swing = true, threads = None

@@ -322,6 +322,7 @@ def test_trials_summary_and_columns_are_the_cli_run(tmp_path):
     r = batting.trials("hexagon", n=12, seed=5, threads=1)
     per = r.pop("per_trial")
     assert set(r) == set(cli)
+    assert r["policy"] == cli["policy"] == "replan"  # the default loop, in both
     assert {k: v for k, v in r.items() if k not in MEASURED} == {
         k: v for k, v in cli.items() if k not in MEASURED
     }

@@ -82,6 +82,14 @@ pub enum Policy {
 }
 
 impl Policy {
+    /// The loop's default: `replan` (with replanning during the swing and the `energy`
+    /// objective), the best combination measured over 1000 lab throws (README, issue 9).
+    /// `paper` is the paper's Table II experiment and stays one flag away.
+    pub const DEFAULT: Policy = Policy::Replan;
+
+    /// [`Policy::DEFAULT`]'s name, for command-line defaults.
+    pub const DEFAULT_NAME: &'static str = "replan";
+
     /// The name used on the command line and in JSON.
     pub fn name(self) -> &'static str {
         match self {
@@ -154,7 +162,7 @@ pub use batting::robot::Prediction;
 /// Every setting of the simulated experiment. Defaults are documented per field.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SimSettings {
-    /// Planning policy. Default [`Policy::Paper`].
+    /// Planning policy. Default [`Policy::DEFAULT`] (`replan`).
     pub policy: Policy,
     /// Scale of every sensing and actuation error (`--noise`): 0 is exact sensing and exact
     /// tracking, 1 the paper's sizes (default).
@@ -216,7 +224,7 @@ pub struct SimSettings {
 impl Default for SimSettings {
     fn default() -> Self {
         SimSettings {
-            policy: Policy::Paper,
+            policy: Policy::DEFAULT,
             noise: 1.0,
             world: world::WorldSettings::default(),
             throws: throws::ThrowSettings::default(),

@@ -109,7 +109,7 @@ impl Default for TrialOptions {
         TrialOptions {
             object: None,
             scenario: None,
-            policy: "paper".into(),
+            policy: Policy::DEFAULT_NAME.into(),
             noise: "paper".into(),
             drag: "on".into(),
             tracking: "dynamics".into(),

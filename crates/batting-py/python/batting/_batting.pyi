@@ -31,7 +31,7 @@ def trials(
     scenario: Optional[str] = None,
     n: int = 100,
     seed: int = 1,
-    policy: str = "paper",
+    policy: str = "replan",
     noise: Union[str, float, None] = None,
     drag: str = "on",
     tracking: str = "dynamics",
