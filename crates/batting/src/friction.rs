@@ -125,107 +125,207 @@ pub fn trace_impulse<D: TraceScalar>(
     restitution: D,
     friction: D,
 ) -> Option<ImpulseTrace<D>> {
-    let c = |v: f64| D::from(v);
-    let [wnn, wnt, wtn, wtt] = frame.w;
-    let (mut vn, mut vt) = (frame.vn, frame.vt);
-    if vn.re() >= 0.0 {
+    if frame.vn.re() >= 0.0 {
         return None;
     }
-    let scale = frame.speed.max(f64::MIN_POSITIVE);
-    let (mut pn, mut pt) = (c(0.0), c(0.0));
-    let mut compressing = true;
-    let mut work = c(0.0); // ∫ v_n dp_n in the current phase
-    let mut compression_work = c(0.0);
-    let mut compression_impulse = c(0.0);
-    let mut target = c(0.0); // restitution work to recover
-    let mut final_contact = FinalContact::Sliding;
-    let mut stuck = false;
+    let mut trace = Trace::start(frame);
     for _ in 0..MAX_SEGMENTS {
-        // Tangential impulse per unit normal impulse in this segment.
+        let slip = trace.slip_law(frame, friction);
+        let segment = trace.segment(frame, slip)?;
+        trace.advance(slip, segment);
+        if segment.ends_phase && !trace.end_phase(restitution) {
+            break;
+        }
+    }
+    Some(trace.finish())
+}
+
+/// The state of the impulse trace between segments: impulses so far, the contact velocity,
+/// the phase and the work bookkeeping of the energetic restitution (Sec. II-B).
+struct Trace<D> {
+    /// Normal contact velocity (m/s).
+    vn: D,
+    /// Tangential contact velocity (m/s).
+    vt: D,
+    /// Normal impulse so far (N·s).
+    pn: D,
+    /// Tangential impulse so far (N·s).
+    pt: D,
+    /// In compression (`v_n < 0`), else restitution.
+    compressing: bool,
+    /// Work `∫ v_n dp_n` of the current phase (J).
+    work: D,
+    /// Compression's work, once compression ended (J, ≤ 0).
+    compression_work: D,
+    /// Compression's normal impulse, once compression ended (N·s).
+    compression_impulse: D,
+    /// The restitution work to recover, `−e² × compression_work` (J).
+    target: D,
+    /// How the contact ends, as far as traced.
+    final_contact: FinalContact,
+    /// The contact has stuck (it then stays stuck).
+    stuck: bool,
+    /// The stick test's velocity scale (m/s).
+    scale: f64,
+}
+
+/// One segment's slip law: how the tangential impulse and velocity follow `p_n`.
+#[derive(Clone, Copy)]
+struct SlipLaw<D> {
+    /// `dp_t/dp_n`: `−μ sgn(v_t)` sliding, `−W_tn/W_tt` stuck (unitless).
+    ratio: D,
+    /// `dv_n/dp_n` (1/kg).
+    an: D,
+    /// `dv_t/dp_n` (1/kg): zero while stuck.
+    at: D,
+}
+
+/// One segment's length and how it ends.
+#[derive(Clone, Copy)]
+struct Segment<D> {
+    /// Normal impulse of the segment (N·s).
+    dp: D,
+    /// It ends the phase (compression at `v_n = 0`, or restitution's work recovered), rather
+    /// than the slip (at `v_t = 0`).
+    ends_phase: bool,
+    /// The slip stops within the segment or at its end.
+    slip_stops: bool,
+}
+
+impl<D: TraceScalar> Trace<D> {
+    fn start(frame: &ContactFrame<D>) -> Self {
+        let zero = D::from(0.0);
+        Trace {
+            vn: frame.vn,
+            vt: frame.vt,
+            pn: zero,
+            pt: zero,
+            compressing: true,
+            work: zero,
+            compression_work: zero,
+            compression_impulse: zero,
+            target: zero,
+            final_contact: FinalContact::Sliding,
+            stuck: false,
+            scale: frame.speed.max(f64::MIN_POSITIVE),
+        }
+    }
+
+    /// Coulomb's law for the next segment: sliding opposes `v_t`; at `v_t = 0` the contact
+    /// sticks if the ratio that keeps `v_t = 0` lies in the friction cone, else it slides on
+    /// in the direction its acceleration takes it (slip reversal).
+    fn slip_law(&mut self, frame: &ContactFrame<D>, friction: D) -> SlipLaw<D> {
+        let c = |v: f64| D::from(v);
+        let [wnn, wnt, wtn, wtt] = frame.w;
         let ratio = if friction.re() == 0.0 {
-            -friction * c(vt.re().signum())
-        } else if stuck || vt.re().abs() <= STICK_TOLERANCE * scale {
+            -friction * c(self.vt.re().signum())
+        } else if self.stuck || self.vt.re().abs() <= STICK_TOLERANCE * self.scale {
             let r = if wtt.re() > 0.0 { -wtn / wtt } else { c(0.0) };
             if r.re().abs() <= friction.re() {
-                stuck = true;
-                final_contact = FinalContact::Sticking;
-                vt = c(0.0);
+                self.stuck = true;
+                self.final_contact = FinalContact::Sticking;
+                self.vt = c(0.0);
                 r
             } else {
-                // Slides on in the direction its acceleration takes it.
-                final_contact = FinalContact::Reversed;
+                self.final_contact = FinalContact::Reversed;
                 -friction * c(wtn.re().signum())
             }
         } else {
-            -friction * c(vt.re().signum())
+            -friction * c(self.vt.re().signum())
         };
-        let an = wnn + wnt * ratio; // dv_n/dp_n
-        let at = if stuck { c(0.0) } else { wtn + wtt * ratio }; // dv_t/dp_n
-                                                                 // Length of the segment: until v_t = 0 (sliding), or v_n = 0 (compression), or the
-                                                                 // restitution work is recovered.
-        let mut slip_end: Option<D> = None;
-        if !stuck && at.re() != 0.0 && vt.re() != 0.0 && (-vt / at).re() > 0.0 {
-            slip_end = Some(-vt / at);
-        }
+        let an = wnn + wnt * ratio;
+        let at = if self.stuck {
+            c(0.0)
+        } else {
+            wtn + wtt * ratio
+        };
+        SlipLaw { ratio, an, at }
+    }
+
+    /// The segment's length: until `v_t = 0` (the slip stops), `v_n = 0` (compression ends) or
+    /// the restitution work is recovered, whichever comes first. `None`: the trace fails (a
+    /// compression that deepens for ever, or a non-finite length).
+    fn segment(&self, frame: &ContactFrame<D>, slip: SlipLaw<D>) -> Option<Segment<D>> {
+        let (vn, vt, an, at) = (self.vn, self.vt, slip.an, slip.at);
+        let slip_end = (!self.stuck && at.re() != 0.0 && vt.re() != 0.0 && (-vt / at).re() > 0.0)
+            .then(|| -vt / at);
         // A segment deepening the approach is followed only while the slip is bound to stop.
-        if compressing && an.re() <= 0.0 && slip_end.is_none() {
+        if self.compressing && an.re() <= 0.0 && slip_end.is_none() {
             return None;
         }
-        let phase_end = if compressing {
+        let phase_end = if self.compressing {
             (an.re() > 0.0).then(|| -vn / an)
         } else {
-            // Solve work + vn Δ + an Δ²/2 = target for the least Δ > 0.
-            let remaining = target - work;
-            if remaining.re() <= 0.0 {
-                Some(c(0.0))
-            } else if an.re().abs() < f64::EPSILON * wnn.re().abs() {
-                Some(remaining / c(vn.re().max(f64::MIN_POSITIVE)))
-            } else {
-                let disc = vn * vn + c(2.0) * an * remaining;
-                (disc.re() >= 0.0).then(|| (-vn + disc.sqrt()) / an)
-            }
+            self.restitution_end(frame, an)
         };
-        let phase_ends = match (phase_end, slip_end) {
+        let ends_phase = match (phase_end, slip_end) {
             (Some(pe), Some(d)) => pe.re() <= d.re(),
             (Some(_), None) => true,
             (None, _) => false,
         };
-        let dp = if phase_ends { phase_end } else { slip_end }?;
-        if !dp.re().is_finite() {
-            return None;
-        }
-        work += vn * dp + c(0.5) * an * dp * dp;
-        pn += dp;
-        pt += ratio * dp;
-        vn += an * dp;
-        vt = if slip_end.is_some() && !phase_ends {
-            c(0.0)
+        let dp = if ends_phase { phase_end } else { slip_end }?;
+        dp.re().is_finite().then_some(Segment {
+            dp,
+            ends_phase,
+            slip_stops: slip_end.is_some(),
+        })
+    }
+
+    /// The least `Δ > 0` with `work + v_n Δ + a_n Δ²/2 = target`: the normal impulse left
+    /// until restitution has recovered its work.
+    fn restitution_end(&self, frame: &ContactFrame<D>, an: D) -> Option<D> {
+        let c = |v: f64| D::from(v);
+        let vn = self.vn;
+        let remaining = self.target - self.work;
+        if remaining.re() <= 0.0 {
+            Some(c(0.0))
+        } else if an.re().abs() < f64::EPSILON * frame.w[0].re().abs() {
+            Some(remaining / c(vn.re().max(f64::MIN_POSITIVE)))
         } else {
-            vt + at * dp
-        };
-        if phase_ends {
-            if compressing {
-                compressing = false;
-                vn = c(0.0);
-                compression_work = work;
-                compression_impulse = pn;
-                target = -restitution * restitution * work;
-                work = c(0.0);
-                if target.re() <= 0.0 {
-                    break;
-                }
-            } else {
-                break;
-            }
+            let disc = vn * vn + c(2.0) * an * remaining;
+            (disc.re() >= 0.0).then(|| (-vn + disc.sqrt()) / an)
         }
     }
-    Some(ImpulseTrace {
-        normal_impulse: pn,
-        tangential_impulse: pt,
-        compression_work,
-        compression_impulse,
-        final_contact,
-    })
+
+    /// Move along the segment: the velocity is linear in `p_n` (eq. (3)), the work quadratic.
+    fn advance(&mut self, slip: SlipLaw<D>, seg: Segment<D>) {
+        let dp = seg.dp;
+        self.work += self.vn * dp + D::from(0.5) * slip.an * dp * dp;
+        self.pn += dp;
+        self.pt += slip.ratio * dp;
+        self.vn += slip.an * dp;
+        self.vt = if seg.slip_stops && !seg.ends_phase {
+            D::from(0.0)
+        } else {
+            self.vt + slip.at * dp
+        };
+    }
+
+    /// At a phase end: compression hands over to restitution, whose target is `e²` of the
+    /// work compression absorbed (the energetic coefficient, Sec. II-B). Whether the trace
+    /// goes on.
+    fn end_phase(&mut self, restitution: D) -> bool {
+        if !self.compressing {
+            return false;
+        }
+        self.compressing = false;
+        self.vn = D::from(0.0);
+        self.compression_work = self.work;
+        self.compression_impulse = self.pn;
+        self.target = -restitution * restitution * self.work;
+        self.work = D::from(0.0);
+        self.target.re() > 0.0
+    }
+
+    fn finish(self) -> ImpulseTrace<D> {
+        ImpulseTrace {
+            normal_impulse: self.pn,
+            tangential_impulse: self.pt,
+            compression_work: self.compression_work,
+            compression_impulse: self.compression_impulse,
+            final_contact: self.final_contact,
+        }
+    }
 }
 
 /// Trace the impulse of a frictional impact.
