@@ -582,3 +582,48 @@ fn executed_plan_forecast_is_the_same_whether_every_plan_or_only_the_executed_on
     }
     assert!(compared >= 2, "only {compared} forecasts compared");
 }
+
+#[test]
+fn the_final_no_plan_reason_is_the_same_whether_every_attempts_reason_or_only_the_final_one_is_worked_out(
+) {
+    // Outside a single trial's detail the loop works out only its final reason
+    // (`Reasons::Final`): an infeasible attempt's hit times excluded by the planner's bounds
+    // are planned (for their stage counts) only when that reason is asked for. A detailed
+    // trial works out every attempt's reason. The trial must not depend on which.
+    let exp = Experiment::new(
+        &Scenario::builtin("hexagon").unwrap(),
+        SimSettings {
+            policy: Policy::Paper,
+            ..SimSettings::default()
+        },
+    )
+    .unwrap();
+    let (mut without_plan, mut with_plan) = (0, 0);
+    for i in 0..8 {
+        let (lazy, _) = run_trial(&exp, 1, i, false);
+        let (eager, _) = run_trial(&exp, 1, i, true);
+        assert_eq!(lazy.no_plan_reason, eager.no_plan_reason, "trial {i}");
+        assert_eq!(lazy.plan_attempts, eager.plan_attempts, "trial {i}");
+        assert_eq!(lazy.plans_made, eager.plans_made, "trial {i}");
+        assert_eq!(
+            lazy.plan
+                .as_ref()
+                .map(|p| (p.hit_time, p.theta, p.theta_dot)),
+            eager
+                .plan
+                .as_ref()
+                .map(|p| (p.hit_time, p.theta, p.theta_dot)),
+            "trial {i}"
+        );
+        match lazy.no_plan_reason {
+            Some(batting::robot::NoPlanReason::Infeasible {
+                hit_times_in_reach, ..
+            }) if hit_times_in_reach > 0 => without_plan += 1,
+            _ => with_plan += lazy.plan.is_some() as usize,
+        }
+    }
+    assert!(
+        without_plan >= 2 && with_plan >= 2,
+        "{without_plan} trials with a reason, {with_plan} with a plan"
+    );
+}

@@ -67,7 +67,7 @@ use batting::motion::SwingSegment;
 use batting::planner::{Plan, Problem};
 use batting::robot::{
     dragged_arrival, Aim, Belief, FlightModel, Forecasting, FrameStep, LoopEstimate, LoopPlan,
-    LoopPolicy, LoopSettings, NoPlanReason, RobotLoop,
+    LoopPolicy, LoopSettings, NoPlanReason, Reasons, RobotLoop,
 };
 pub use batting::robot::{EstimateSample, PlanAttempt};
 use batting::scenario::Scenario;
@@ -561,6 +561,7 @@ impl Experiment {
             deadline: None,
             replan_during_swing: s.replan_during_swing,
             forecasting: Forecasting::EveryPlan,
+            reasons: Reasons::EveryAttempt,
         }
     }
 
@@ -588,18 +589,20 @@ impl Experiment {
     /// A fresh robot loop for a trial in `world`: on camera frames, or with perfect sensing
     /// under [`Policy::Perfect`], and under [`Policy::Oracle`] also with the world's truth.
     pub fn robot_loop(&self, world: &TrialWorld) -> Result<RobotLoop, BattingError> {
-        self.robot_loop_forecasting(world, Forecasting::EveryPlan)
+        self.robot_loop_reporting(world, Forecasting::EveryPlan, Reasons::EveryAttempt)
     }
 
     /// [`Experiment::robot_loop`], with its plans' success probabilities computed as
-    /// `forecasting` says.
-    pub fn robot_loop_forecasting(
+    /// `forecasting` says and its infeasible attempts' reasons as `reasons` says.
+    pub fn robot_loop_reporting(
         &self,
         world: &TrialWorld,
         forecasting: Forecasting,
+        reasons: Reasons,
     ) -> Result<RobotLoop, BattingError> {
         let settings = LoopSettings {
             forecasting,
+            reasons,
             ..self.loop_settings(world)
         };
         match self.settings.policy {
@@ -708,13 +711,14 @@ pub fn plan(
         plans: Vec::new(),
         plan_wall_us: Vec::new(),
     };
-    // Only the executed plan's success probability is reported unless every attempt is.
-    let forecasting = if detail {
-        Forecasting::EveryPlan
+    // Only the executed plan's success probability and the final reason are reported unless
+    // every attempt is.
+    let (forecasting, reasons) = if detail {
+        (Forecasting::EveryPlan, Reasons::EveryAttempt)
     } else {
-        Forecasting::ExecutedPlan
+        (Forecasting::ExecutedPlan, Reasons::Final)
     };
-    let mut robot = match exp.robot_loop_forecasting(world, forecasting) {
+    let mut robot = match exp.robot_loop_reporting(world, forecasting, reasons) {
         Ok(r) => r,
         Err(e) => {
             stage.no_plan_reason = Some(NoPlanReason::Estimator(e.to_string()));

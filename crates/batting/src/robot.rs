@@ -142,6 +142,24 @@ pub struct LoopSettings {
     pub replan_during_swing: bool,
     /// When plans' success probabilities are computed. Default [`Forecasting::EveryPlan`].
     pub forecasting: Forecasting,
+    /// When an infeasible attempt's reason is worked out. Default [`Reasons::EveryAttempt`].
+    pub reasons: Reasons,
+}
+
+/// When the loop works out why an attempt found no plan. The scan over hit times does not plan
+/// the hit times the planner's bounds prove infeasible ([`scan_prediction`]); the reason's
+/// "most removed by" names the constraint that removed the most candidates over all hit times
+/// in reach, so a reason needs their planning after all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reasons {
+    /// At every infeasible attempt: each [`PlanAttempt`] carries its reason. Default.
+    EveryAttempt,
+    /// Only for the loop's final [`RobotLoop::no_plan_reason`], from the inputs of the attempt
+    /// it comes from (the same reason as under [`Reasons::EveryAttempt`]); an attempt whose
+    /// scan found no plan carries no reason. For a simulation that reports only the final
+    /// reason.
+    Final,
 }
 
 /// When the loop computes a plan's success probability (issue 9's forecast: a linearised
@@ -173,6 +191,7 @@ impl Default for LoopSettings {
             deadline: None,
             replan_during_swing: true,
             forecasting: Forecasting::EveryPlan,
+            reasons: Reasons::EveryAttempt,
         }
     }
 }
@@ -461,7 +480,7 @@ pub struct RobotLoop {
     arm_moving: Option<ArmStart>,
     /// Whether the attempt under way takes over a swing under way.
     takeover: bool,
-    no_plan_reason: Option<NoPlanReason>,
+    no_plan_reason: Option<KeptReason>,
     /// Under [`Forecasting::ExecutedPlan`], the current plan's forecast inputs (`None` if it
     /// cannot be forecast).
     current_forecast: Option<ForecastInput>,
@@ -723,7 +742,11 @@ impl RobotLoop {
         if self.current.is_some() {
             return None;
         }
-        self.no_plan_reason.clone().or(Some(if self.ever_converged {
+        let kept = self.no_plan_reason.as_ref().map(|r| match r {
+            KeptReason::Known(reason) => reason.clone(),
+            KeptReason::Deferred(d) => d.reason(&self.problem),
+        });
+        kept.or(Some(if self.ever_converged {
             NoPlanReason::NoAttemptAllowed
         } else {
             NoPlanReason::NeverConverged
@@ -780,7 +803,7 @@ impl RobotLoop {
         // Stage start: where the swing takes over (at rest unless a swing is under way).
         (self.problem.arm_start, self.takeover) = self.swing_start(now);
         let mut predicted = self.predict(state, t_state, aero);
-        let outcome = self.plan_stage(now, &mut predicted);
+        let (outcome, deferred) = self.plan_stage(now, &mut predicted);
         let aimed = self.aim_stage(now, outcome, &predicted);
         let aimed = self.objective_stage(now, aimed, predicted.aim, aero);
         let timing = self.timing(clock);
@@ -790,7 +813,7 @@ impl RobotLoop {
                 let scored = self.score(plan, predicted.aim, aimed.miss);
                 self.adopt(now, scored, timing, estimate)
             }
-            PlanOutcome::Infeasible(inf) => self.reject(now, inf, timing),
+            PlanOutcome::Infeasible(inf) => self.reject(now, inf, deferred, timing),
         }
     }
 
@@ -824,23 +847,40 @@ impl RobotLoop {
 
     /// Stage plan: the planner's answer at `now` from the prediction. The loop's own problem
     /// (the ballistic flight) is planned by the loop's warm planner, set to it first (the
-    /// swing's start and initial angles); a prediction's own planning problem cold.
-    fn plan_stage(&mut self, now: f64, predicted: &mut Predicted) -> PlanOutcome {
+    /// swing's start and initial angles); a prediction's own planning problem cold. Under
+    /// [`Reasons::Final`] a scan that found no plan leaves its excluded hit times unplanned:
+    /// the outcome's summary is then empty and the pending scan comes with it.
+    fn plan_stage(
+        &mut self,
+        now: f64,
+        predicted: &mut Predicted,
+    ) -> (PlanOutcome, Option<PendingInfeasibility>) {
         let prop = &mut predicted.propagator;
         if let Some(problem) = predicted.planning.as_ref() {
-            return match self.settings.prediction {
+            let outcome = match self.settings.prediction {
                 Prediction::Estimator => plan_from_prediction(problem, now, &mut |h| prop.at(h)),
                 Prediction::Ballistic => problem.plan(&prop.at(now), now),
             };
+            return (outcome, None);
         }
         self.sync_planner();
         match self.settings.prediction {
             Prediction::Estimator => {
-                plan_from_prediction_warm(&mut self.planner, now, &mut |h| prop.at(h))
+                match scan_prediction(&mut self.planner, now, &mut |h| prop.at(h)) {
+                    Scanned::Planned(plan) => (PlanOutcome::Planned(plan), None),
+                    Scanned::Infeasible(pending)
+                        if self.settings.reasons == Reasons::Final
+                            && !pending.proven.is_empty() =>
+                    {
+                        (PlanOutcome::Infeasible(pending.unresolved()), Some(pending))
+                    }
+                    Scanned::Infeasible(pending) => (pending.resolve(&mut self.planner), None),
+                }
             }
-            Prediction::Ballistic => {
-                plan_cold_equivalent(&mut self.planner, None, &prop.at(now), now)
-            }
+            Prediction::Ballistic => (
+                plan_cold_equivalent(&mut self.planner, None, &prop.at(now), now),
+                None,
+            ),
         }
     }
 
@@ -975,22 +1015,45 @@ impl RobotLoop {
     }
 
     /// An attempt that found no plan: keeps the most telling reason, and gives up when the
-    /// object will never be in reach.
-    fn reject(&mut self, now: f64, inf: Infeasibility, timing: AttemptTiming) -> PlanAttempt {
+    /// object will never be in reach. A `deferred` scan (under [`Reasons::Final`]) is kept
+    /// with the inputs to work its reason out later, and the attempt carries none.
+    fn reject(
+        &mut self,
+        now: f64,
+        inf: Infeasibility,
+        deferred: Option<PendingInfeasibility>,
+        timing: AttemptTiming,
+    ) -> PlanAttempt {
         // Keep the most telling reason: once the object has passed, later attempts can only say
         // it is out of reach, which hides why the attempts in reach failed.
-        if inf.hit_times_in_reach > 0 || self.no_plan_reason.is_none() {
-            self.no_plan_reason = Some(NoPlanReason::Infeasible {
-                summary: inf.summary.clone(),
-                hit_times_in_reach: inf.hit_times_in_reach,
-            });
-        }
+        let keep = inf.hit_times_in_reach > 0 || self.no_plan_reason.is_none();
+        let reason = match deferred {
+            Some(pending) => {
+                if keep {
+                    self.no_plan_reason = Some(KeptReason::Deferred(Box::new(DeferredReason {
+                        pending,
+                        arm_start: self.problem.arm_start,
+                        initial_angles: self.problem.arm.initial_angles,
+                    })));
+                }
+                None
+            }
+            None => {
+                if keep {
+                    self.no_plan_reason = Some(KeptReason::Known(NoPlanReason::Infeasible {
+                        summary: inf.summary.clone(),
+                        hit_times_in_reach: inf.hit_times_in_reach,
+                    }));
+                }
+                Some(inf.summary)
+            }
+        };
         // The prediction says the object will never be in reach: later estimates of the same
         // flight will not differ enough to matter.
         self.give_up |= inf.hit_times_in_reach == 0;
         PlanAttempt {
             status: AttemptStatus::Infeasible,
-            reason: Some(inf.summary),
+            reason,
             ..PlanAttempt::empty(now, timing)
         }
     }
@@ -1150,6 +1213,43 @@ struct Aimed {
     miss: Option<f64>,
 }
 
+/// The reason the loop keeps for having no plan.
+#[derive(Debug, Clone)]
+enum KeptReason {
+    /// Worked out when its attempt was made.
+    Known(NoPlanReason),
+    /// To be worked out when asked ([`Reasons::Final`]).
+    Deferred(Box<DeferredReason>),
+}
+
+/// An attempt's scan that found no plan, with what its planner's problem was then: the
+/// loop's problem with this swing start and these initial angles (nothing else of it
+/// changes while the loop runs).
+#[derive(Debug, Clone)]
+struct DeferredReason {
+    /// The scan, its excluded hit times not yet planned.
+    pending: PendingInfeasibility,
+    /// The swing's start of the attempt.
+    arm_start: Option<ArmStart>,
+    /// The arm's initial angles of the attempt (rad).
+    initial_angles: [f64; 2],
+}
+
+impl DeferredReason {
+    /// The reason, as the attempt would have reported it, for the loop's `problem`.
+    fn reason(&self, problem: &Problem) -> NoPlanReason {
+        let mut p = problem.clone();
+        p.arm_start = self.arm_start;
+        p.arm.initial_angles = self.initial_angles;
+        let mut planner = Planner::unchecked(p);
+        let inf = self.pending.clone().resolve_infeasibility(&mut planner);
+        NoPlanReason::Infeasible {
+            summary: inf.summary,
+            hit_times_in_reach: inf.hit_times_in_reach,
+        }
+    }
+}
+
 /// What a plan's success probability is computed from, taken when the plan was made.
 #[derive(Debug, Clone)]
 struct ForecastInput {
@@ -1252,9 +1352,38 @@ pub fn plan_from_prediction_warm(
     now: f64,
     predict: &mut dyn FnMut(f64) -> ObjectState,
 ) -> PlanOutcome {
+    match scan_prediction(planner, now, predict) {
+        Scanned::Planned(plan) => PlanOutcome::Planned(plan),
+        Scanned::Infeasible(pending) => pending.resolve(planner),
+    }
+}
+
+/// What [`scan_prediction`] found.
+enum Scanned {
+    /// The plan at the first hit time with one.
+    Planned(Box<Plan>),
+    /// No plan at any hit time that was planned; the hit times the swing bound excluded are
+    /// still to be planned for their stage counts ([`PendingInfeasibility::resolve`]).
+    Infeasible(PendingInfeasibility),
+}
+
+/// [`plan_from_prediction_warm`]'s scan over the hit times, with the hit times that the
+/// planner's bounds prove to have no feasible state at any contact
+/// ([`HitTime::task_speed_possible`], [`HitTime::task_swing_possible`]) not planned: a fixed
+/// hit time's plan there could only be infeasible, so the first hit time with a plan is the
+/// same. Only their stage counts (which [`Infeasibility::summary`] names the most removing
+/// stage from) are left out, for [`PendingInfeasibility::resolve`] if no plan is found. With
+/// a feasible-sample threshold above 1 every hit time is sampled as before. The planner's
+/// hit-time setting is restored before it returns.
+fn scan_prediction(
+    planner: &mut Planner,
+    now: f64,
+    predict: &mut dyn FnMut(f64) -> ObjectState,
+) -> Scanned {
     let scan_hit_time = planner.problem().settings.hit_time;
     let hit_times = planner.problem().hit_times(now);
     let mut scan = HitScan::new(planner.problem(), now);
+    let mut proven = Vec::new();
     let mut was_in_reach = false;
     let mut found = None;
     for h in hit_times {
@@ -1265,12 +1394,14 @@ pub fn plan_from_prediction_warm(
             if !ctx.in_reach() {
                 None
             } else if scan.threshold <= 1 {
-                Some(None)
+                Some(ScanStep::Plan {
+                    possible: ctx.task_speed_possible() && ctx.task_swing_possible(),
+                })
             } else {
-                Some(Some(ctx.sample().1))
+                Some(ScanStep::Sampled(ctx.sample().1))
             }
         };
-        let Some(counts) = sampled else {
+        let Some(step) = sampled else {
             if was_in_reach {
                 break;
             }
@@ -1278,17 +1409,111 @@ pub fn plan_from_prediction_warm(
         };
         was_in_reach = true;
         scan.in_reach += 1;
+        let counts = match step {
+            ScanStep::Plan { possible: false } => {
+                proven.push(ProvenHit {
+                    hit,
+                    scanned: scan.scanned,
+                });
+                continue;
+            }
+            ScanStep::Plan { possible: true } => None,
+            ScanStep::Sampled(counts) => Some(counts),
+        };
         if let Some(plan) = scan.try_hit(planner, counts, &hit) {
             found = Some(plan);
             break;
         }
     }
-    let outcome = match found {
-        Some(plan) => PlanOutcome::Planned(plan),
-        None => scan.finish(planner),
-    };
     planner.set_hit_time_unchecked(scan_hit_time);
-    outcome
+    match found {
+        Some(plan) => Scanned::Planned(plan),
+        None => Scanned::Infeasible(PendingInfeasibility { scan, proven }),
+    }
+}
+
+/// What the scan does at one hit time in reach.
+enum ScanStep {
+    /// Plan it (a feasible-sample threshold of 1), unless `possible` is false: the planner's
+    /// bounds prove that no contact there has a feasible state.
+    Plan {
+        /// Whether a feasible state may exist.
+        possible: bool,
+    },
+    /// Its samples' stage counts (a threshold above 1).
+    Sampled(StageCounts),
+}
+
+/// A hit time the scan did not plan because the planner's bounds exclude it.
+#[derive(Debug, Clone, Copy)]
+struct ProvenHit {
+    /// The hit time and its prediction.
+    hit: PredictedHit,
+    /// Hit times scanned up to and with it.
+    scanned: usize,
+}
+
+/// A scan that found no plan, before the excluded hit times' stage counts are added.
+#[derive(Debug, Clone)]
+struct PendingInfeasibility {
+    /// The scan's record.
+    scan: HitScan,
+    /// The hit times excluded by the planner's bounds, in scan order.
+    proven: Vec<ProvenHit>,
+}
+
+impl PendingInfeasibility {
+    /// The outcome the scan without the bounds gives: each excluded hit time planned in turn
+    /// (with the planner's bounds sound, each is infeasible and adds its stage counts; were
+    /// one planned, it would be the first hit time with a plan, and is returned), then the
+    /// scan's fallback or its infeasibility. The planner's hit-time setting is restored.
+    fn resolve(mut self, planner: &mut Planner) -> PlanOutcome {
+        let scan_hit_time = planner.problem().settings.hit_time;
+        let outcome = match self.plan_proven(planner, true) {
+            Some(plan) => PlanOutcome::Planned(plan),
+            None => self.scan.finish(planner),
+        };
+        planner.set_hit_time_unchecked(scan_hit_time);
+        outcome
+    }
+
+    /// [`PendingInfeasibility::resolve`]'s infeasibility, for a scan whose attempt is over (so
+    /// with no fallback: the bounds are used only with a feasible-sample threshold of 1); an
+    /// excluded hit time with a plan (which the bounds rule out) would add no counts.
+    fn resolve_infeasibility(mut self, planner: &mut Planner) -> Infeasibility {
+        let scan_hit_time = planner.problem().settings.hit_time;
+        self.plan_proven(planner, false);
+        planner.set_hit_time_unchecked(scan_hit_time);
+        self.scan.infeasibility()
+    }
+
+    /// Plan the excluded hit times in scan order, adding their stage counts; with `stop`, the
+    /// first plan found is returned.
+    fn plan_proven(&mut self, planner: &mut Planner, stop: bool) -> Option<Box<Plan>> {
+        for proven in std::mem::take(&mut self.proven) {
+            let scanned = self.scan.scanned;
+            self.scan.scanned = proven.scanned;
+            let plan = self.scan.try_hit(planner, None, &proven.hit);
+            self.scan.scanned = scanned;
+            if let (Some(plan), true) = (plan, stop) {
+                return Some(plan);
+            }
+        }
+        None
+    }
+
+    /// The scan's infeasibility with the excluded hit times' counts left out: its summary is
+    /// empty (the counts name the most removing constraint), its hit-time counts are whole.
+    fn unresolved(&self) -> Infeasibility {
+        Infeasibility {
+            summary: String::new(),
+            hit_times_scanned: self.scan.scanned,
+            hit_times_in_reach: self.scan.in_reach,
+            hit_times_proven_infeasible: 0,
+            hit_times_proven_after_sampling: 0,
+            counts: self.scan.removed.clone(),
+        }
+    }
 }
 
 /// What the cold planner ([`Problem::plan`]) answers for an object in `state` at `now` with
@@ -1331,6 +1556,7 @@ impl PredictedHit {
 }
 
 /// What [`plan_from_prediction`]'s scan over hit times has seen so far.
+#[derive(Debug, Clone)]
 struct HitScan {
     /// The planning time (s).
     now: f64,
@@ -1424,6 +1650,11 @@ impl HitScan {
                 return PlanOutcome::Planned(p);
             }
         }
+        PlanOutcome::Infeasible(self.infeasibility())
+    }
+
+    /// Why the scan found no plan.
+    fn infeasibility(self) -> Infeasibility {
         let in_reach = self.in_reach;
         let summary = if in_reach == 0 {
             "the object never comes within the arm's reach".to_string()
@@ -1437,14 +1668,14 @@ impl HitScan {
                 "no feasible batting state at any of {in_reach} hit times in reach (most removed by {worst})"
             )
         };
-        PlanOutcome::Infeasible(Infeasibility {
+        Infeasibility {
             summary,
             hit_times_scanned: self.scanned,
             hit_times_in_reach: in_reach,
             hit_times_proven_infeasible: 0,
             hit_times_proven_after_sampling: 0,
             counts: self.removed,
-        })
+        }
     }
 }
 

@@ -7,7 +7,7 @@ use batting::flight::{Aerodynamics, ObjectState};
 use batting::math::Vec2;
 use batting::motion::ArmStart;
 use batting::planner::warm::Outcome;
-use batting::planner::{HitTime, PlanOutcome, Planner, Problem};
+use batting::planner::{HitTime, Infeasibility, PlanOutcome, Planner, Problem, StageCounts};
 use batting::robot::plan_from_prediction_warm;
 use batting::scenario::{Scenario, BUILTINS};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -261,7 +261,9 @@ fn a_fixed_hit_time_set_on_a_warm_planner_plans_as_a_cold_problem_with_it() {
 /// The robot loop's planning from a prediction ([`plan_from_prediction`]) as it was before it
 /// ran on a warm planner: for each scanned hit time in reach, a cold `Problem::plan` with the
 /// hit time fixed, from the drag-free state at `now` through the predicted state (the
-/// threshold of one feasible state, the default).
+/// threshold of one feasible state, the default). Without a plan: the candidates removed per
+/// constraint summed over the hit times in reach, and the hit times scanned and in reach
+/// (`None` when no hit time was in reach).
 fn cold_from_prediction(
     problem: &Problem,
     now: f64,
@@ -270,6 +272,7 @@ fn cold_from_prediction(
     assert_eq!(problem.settings.min_feasible_states, 1);
     let mut single = problem.clone();
     let mut scanned = 0;
+    let (mut in_reach, mut counts) = (0, StageCounts::default());
     let mut was_in_reach = false;
     for h in problem.hit_times(now) {
         scanned += 1;
@@ -281,14 +284,31 @@ fn cold_from_prediction(
             continue;
         }
         was_in_reach = true;
+        in_reach += 1;
         single.settings.hit_time = Some(h);
-        if let PlanOutcome::Planned(mut p) = single.plan(&virt, now) {
-            p.hit_times_scanned = scanned;
-            p.threshold_met = true;
-            return Some(PlanOutcome::Planned(p));
+        match single.plan(&virt, now) {
+            PlanOutcome::Planned(mut p) => {
+                p.hit_times_scanned = scanned;
+                p.threshold_met = true;
+                return Some(PlanOutcome::Planned(p));
+            }
+            PlanOutcome::Infeasible(inf) => {
+                for (a, b) in counts.counts.iter_mut().zip(inf.counts.counts) {
+                    *a += b;
+                }
+            }
         }
     }
-    None
+    (in_reach > 0).then(|| {
+        PlanOutcome::Infeasible(Infeasibility {
+            summary: String::new(),
+            hit_times_scanned: scanned,
+            hit_times_in_reach: in_reach,
+            hit_times_proven_infeasible: 0,
+            hit_times_proven_after_sampling: 0,
+            counts,
+        })
+    })
 }
 
 #[test]
@@ -318,18 +338,29 @@ fn the_loops_warm_planning_from_a_prediction_gives_the_cold_plans_frame_by_frame
             // The planner's hit-time setting is restored (a scan, as the problem's).
             assert_eq!(planner.problem().settings.hit_time, None);
             match cold_from_prediction(&problem, now, &predict) {
-                Some(cold) => {
+                Some(cold @ PlanOutcome::Planned(_)) => {
                     planned += 1;
                     assert_eq!(warm, cold, "{} frame {k}", s.name);
                 }
-                None => {
+                Some(PlanOutcome::Infeasible(cold)) => {
                     infeasible += 1;
-                    assert!(
-                        matches!(warm, PlanOutcome::Infeasible(_)),
-                        "{} frame {k}: a warm plan where the cold planner has none",
-                        s.name
-                    );
+                    let PlanOutcome::Infeasible(warm) = warm else {
+                        panic!(
+                            "{} frame {k}: a warm plan where the cold planner has none",
+                            s.name
+                        )
+                    };
+                    // Hit times the planner's bounds exclude are planned only for their
+                    // counts, once no hit time has a plan: the counts are every hit time's.
+                    assert_eq!(warm.counts, cold.counts, "{} frame {k}", s.name);
+                    assert_eq!(warm.hit_times_in_reach, cold.hit_times_in_reach);
+                    assert_eq!(warm.hit_times_scanned, cold.hit_times_scanned);
                 }
+                None => assert!(
+                    matches!(warm, PlanOutcome::Infeasible(_)),
+                    "{} frame {k}: a warm plan with no hit time in reach",
+                    s.name
+                ),
             }
         }
     }
