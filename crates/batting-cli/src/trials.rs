@@ -12,7 +12,7 @@ use batting_sim::lab::LabWorld;
 use batting_sim::montecarlo::{run_trials_on, Summary};
 use batting_sim::options::{add_success_shares, check_trials, summary_json, TrialOptions};
 use batting_sim::outcome::{wilson_interval, Outcome};
-use batting_sim::trial::{detail_json, run_trial, Experiment, TrialRecord};
+use batting_sim::trial::{detail_json, run_trial, Experiment, Series, TrialRecord};
 use batting_sim::{AimSetting, Policy};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -328,13 +328,49 @@ pub fn run_trials(args: TrialsArgs) -> Result<u8, BattingError> {
     }
     // Open the trace first, so that a bad path fails before the work.
     let mut trace = match &args.trace {
-        Some(path) => Some(std::io::BufWriter::new(
-            std::fs::File::create(path).map_err(|e| {
-                BattingError::Parse(format!("cannot write trace {}: {e}", path.display()))
-            })?,
-        )),
+        Some(path) => Some(TraceFile::create(path)?),
         None => None,
     };
+    let (runs, elapsed) = run_every_experiment(&args, &exps)?;
+    if let Some(t) = trace.as_mut() {
+        t.write_runs(&exps, &runs)?;
+    }
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let slices: Vec<&[TrialRecord]> = runs.iter().map(|r| r.as_slice()).collect();
+    let done = FinishedRuns {
+        common: common_planned(&slices),
+        summaries: exps
+            .iter()
+            .zip(&runs)
+            .map(|(exp, records)| Summary::new(records, exp.settings.policy.name(), args.seed))
+            .collect(),
+        exps,
+        labels,
+        runs,
+        elapsed,
+        threads,
+    };
+    emit(&if args.common.json {
+        done.json(&args)
+    } else {
+        done.text()
+    });
+    if let Some(path) = &args.plot {
+        crate::view::write_trials_plot(&done.exps[0], &done.runs[0], args.seed, path)?;
+    }
+    Ok(0)
+}
+
+/// Run `args.n` trials of every experiment in turn, with a progress bar on a terminal: each
+/// run's records and its wall time (s).
+fn run_every_experiment(
+    args: &TrialsArgs,
+    exps: &[Experiment],
+) -> Result<(Vec<Vec<TrialRecord>>, Vec<f64>), BattingError> {
     let total = args.n * exps.len() as u64;
     let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(total);
@@ -349,7 +385,7 @@ pub fn run_trials(args: TrialsArgs) -> Result<u8, BattingError> {
     };
     let mut runs = Vec::new();
     let mut elapsed = Vec::new();
-    for exp in &exps {
+    for exp in exps {
         let clock = Instant::now();
         runs.push(run_trials_on(
             args.threads,
@@ -361,13 +397,39 @@ pub fn run_trials(args: TrialsArgs) -> Result<u8, BattingError> {
         elapsed.push(clock.elapsed().as_secs_f64());
     }
     bar.finish_and_clear();
-    if let (Some(w), Some(path)) = (trace.as_mut(), &args.trace) {
-        let fail = |e: std::io::Error| {
-            BattingError::Parse(format!("cannot write trace {}: {e}", path.display()))
-        };
-        for (exp, records) in exps.iter().zip(&runs) {
+    Ok((runs, elapsed))
+}
+
+/// `--trace F`: one JSON line per trial.
+struct TraceFile {
+    path: std::path::PathBuf,
+    writer: std::io::BufWriter<std::fs::File>,
+}
+
+impl TraceFile {
+    fn create(path: &std::path::Path) -> Result<Self, BattingError> {
+        let file = std::fs::File::create(path).map_err(|e| Self::fail_at(path, e))?;
+        Ok(TraceFile {
+            path: path.to_path_buf(),
+            writer: std::io::BufWriter::new(file),
+        })
+    }
+
+    fn fail_at(path: &std::path::Path, e: std::io::Error) -> BattingError {
+        BattingError::Parse(format!("cannot write trace {}: {e}", path.display()))
+    }
+
+    /// Every run's trace lines. One policy: the trace line as it always was; several: each
+    /// line also says its policy and objective.
+    fn write_runs(
+        &mut self,
+        exps: &[Experiment],
+        runs: &[Vec<TrialRecord>],
+    ) -> Result<(), BattingError> {
+        let path = self.path.clone();
+        let fail = |e: std::io::Error| Self::fail_at(&path, e);
+        for (exp, records) in exps.iter().zip(runs) {
             for r in records {
-                // One policy: the trace line as it always was; several: each line says which.
                 let line = if exps.len() == 1 {
                     serde_json::to_string(r).unwrap_or_default()
                 } else {
@@ -377,68 +439,82 @@ pub fn run_trials(args: TrialsArgs) -> Result<u8, BattingError> {
                         serde_json::json!(exp.problem.settings.objective.kind().name());
                     serde_json::to_string(&v).unwrap_or_default()
                 };
-                writeln!(w, "{line}").map_err(fail)?;
+                writeln!(self.writer, "{line}").map_err(fail)?;
             }
         }
-        w.flush().map_err(fail)?;
+        self.writer.flush().map_err(fail)
     }
-    let threads = args.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
-    let slices: Vec<&[TrialRecord]> = runs.iter().map(|r| r.as_slice()).collect();
-    let common = common_planned(&slices);
-    let summaries: Vec<Summary> = exps
-        .iter()
-        .zip(&runs)
-        .map(|(exp, records)| Summary::new(records, exp.settings.policy.name(), args.seed))
-        .collect();
-    if args.common.json {
-        let mut per = Vec::new();
-        for ((exp, records), (summary, secs)) in
-            exps.iter().zip(&runs).zip(summaries.iter().zip(&elapsed))
-        {
-            per.push(policy_json(
-                exp, records, summary, &common, *secs, args.n, threads,
-            ));
-        }
+}
+
+/// What `batting trials` reports on: every run (policy × objective) on the same throws.
+struct FinishedRuns {
+    exps: Vec<Experiment>,
+    labels: Vec<String>,
+    runs: Vec<Vec<TrialRecord>>,
+    /// Each run's wall time (s).
+    elapsed: Vec<f64>,
+    summaries: Vec<Summary>,
+    /// The throws every run planned.
+    common: Vec<bool>,
+    threads: usize,
+}
+
+impl FinishedRuns {
+    /// `--json`: one run's summary, or every run's and their paired comparisons.
+    fn json(&self, args: &TrialsArgs) -> String {
+        let mut per: Vec<serde_json::Value> = self
+            .exps
+            .iter()
+            .zip(&self.runs)
+            .zip(self.summaries.iter().zip(&self.elapsed))
+            .map(|((exp, records), (summary, secs))| {
+                policy_json(
+                    exp,
+                    records,
+                    summary,
+                    &self.common,
+                    *secs,
+                    args.n,
+                    self.threads,
+                )
+            })
+            .collect();
         let j = if per.len() == 1 {
             per.remove(0)
         } else {
+            let exp = &self.exps[0];
             serde_json::json!({
                 "policies": per,
                 "trials": args.n,
                 "seed": args.seed,
-                "scenario": exps[0].scenario,
-                "world": exps[0].settings.lab_world.names(),
-                "aim": exps[0].settings.aim.name(),
-                "common_planned": common.iter().filter(|c| **c).count(),
-                "paired": comparisons(&labels, &runs, &common),
+                "scenario": exp.scenario,
+                "world": exp.settings.lab_world.names(),
+                "aim": exp.settings.aim.name(),
+                "common_planned": self.common.iter().filter(|c| **c).count(),
+                "paired": comparisons(&self.labels, &self.runs, &self.common),
             })
         };
-        emit(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&j).unwrap_or_default()
-        ));
-    } else {
+        format!("{}\n", serde_json::to_string_pretty(&j).unwrap_or_default())
+    }
+
+    /// The text report: each run's table and shares, then the paired comparisons.
+    fn text(&self) -> String {
         let mut text = String::new();
-        for ((exp, records), (summary, secs)) in
-            exps.iter().zip(&runs).zip(summaries.iter().zip(&elapsed))
+        for ((exp, records), (summary, secs)) in self
+            .exps
+            .iter()
+            .zip(&self.runs)
+            .zip(self.summaries.iter().zip(&self.elapsed))
         {
-            text.push_str(&table(exp, summary, *secs, threads));
-            text.push_str(&shares_lines(records, &common, exps.len() > 1));
+            text.push_str(&table(exp, summary, *secs, self.threads));
+            text.push_str(&shares_lines(records, &self.common, self.exps.len() > 1));
             text.push('\n');
         }
-        if exps.len() > 1 {
-            text.push_str(&comparison_table(&labels, &runs, &common));
+        if self.exps.len() > 1 {
+            text.push_str(&comparison_table(&self.labels, &self.runs, &self.common));
         }
-        emit(&text);
+        text
     }
-    if let Some(path) = &args.plot {
-        crate::view::write_trials_plot(&exps[0], &runs[0], args.seed, path)?;
-    }
-    Ok(0)
 }
 
 /// The JSON summary of one policy's run: the summary's keys, the run's settings, and the
@@ -540,6 +616,14 @@ fn pct(k: usize, n: usize) -> f64 {
 
 /// The Table II-like table.
 fn table(exp: &Experiment, s: &Summary, elapsed: f64, threads: usize) -> String {
+    let mut o = table_header(exp, s);
+    outcome_rows(&mut o, exp, s);
+    medians_and_time(&mut o, s, elapsed, threads);
+    o
+}
+
+/// The run's settings, one line.
+fn table_header(exp: &Experiment, s: &Summary) -> String {
     use std::fmt::Write as _;
     let mut o = String::new();
     let _ = writeln!(
@@ -561,6 +645,12 @@ fn table(exp: &Experiment, s: &Summary, elapsed: f64, threads: usize) -> String 
         exp.settings.planning_latency * 1e3,
         s.seed
     );
+    o
+}
+
+/// The outcomes' counts, shares and Wilson intervals, beside the paper's Table II row.
+fn outcome_rows(o: &mut String, exp: &Experiment, s: &Summary) {
+    use std::fmt::Write as _;
     let paper = paper_row(&exp.scenario);
     let _ = writeln!(
         o,
@@ -625,6 +715,11 @@ fn table(exp: &Experiment, s: &Summary, elapsed: f64, threads: usize) -> String 
             100.0 * hi
         );
     }
+}
+
+/// The medians of miss and prediction error, the planning latency and the wall time.
+fn medians_and_time(o: &mut String, s: &Summary, elapsed: f64, threads: usize) {
+    use std::fmt::Write as _;
     let _ = writeln!(o);
     match s.median_miss {
         Some(m) => {
@@ -660,7 +755,6 @@ fn table(exp: &Experiment, s: &Summary, elapsed: f64, threads: usize) -> String 
         "time                       {elapsed:.2} s on {threads} threads ({:.1} trials/s)",
         s.trials as f64 / elapsed.max(1e-9)
     );
-    o
 }
 
 /// Run `batting trial`.
@@ -679,12 +773,26 @@ pub fn run_trial_detail(args: TrialArgs) -> Result<u8, BattingError> {
     }
     let (r, series) = run_trial(&exp, args.seed, args.index, true);
     let mut o = String::new();
+    trial_before_the_hit(&mut o, &exp, args.seed, &r, series.as_ref());
+    trial_at_the_hit(&mut o, &r);
+    emit(&o);
+    Ok(0)
+}
+
+/// `batting trial`'s text, up to the plan: the throw, the camera, the estimate, planning.
+fn trial_before_the_hit(
+    o: &mut String,
+    exp: &Experiment,
+    seed: u64,
+    r: &TrialRecord,
+    series: Option<&Series>,
+) {
     use std::fmt::Write as _;
     let _ = writeln!(
         o,
         "trial {} of seed {} ({}): policy {}, noise {}, drag k = {:.4} 1/m",
         r.index,
-        args.seed,
+        seed,
         exp.scenario,
         exp.settings.policy.name(),
         noise_label(exp.settings.noise),
@@ -696,7 +804,7 @@ pub fn run_trial_detail(args: TrialArgs) -> Result<u8, BattingError> {
         "throw        from ({:.3}, {:.3}) m at ({:.3}, {:.3}) m/s, angle {:.3} rad, spin {:.2} rad/s; closest to J1 {:.3} m",
         t.position.x, t.position.y, t.velocity.x, t.velocity.y, t.angle, t.angular_velocity, r.closest_to_j1
     );
-    if let Some(sr) = &series {
+    if let Some(sr) = series {
         let seen = sr.frames.iter().filter(|f| f.seen).count();
         let _ = writeln!(
             o,
@@ -725,6 +833,12 @@ pub fn run_trial_detail(args: TrialArgs) -> Result<u8, BattingError> {
             p.made_at, p.hit_time, p.motion_start_time, p.theta[0], p.theta[1], p.theta_dot[0], p.theta_dot[1], p.prediction_error * 1e3
         );
     }
+}
+
+/// `batting trial`'s text from the swing on: the arm's errors, the contact, the impact and
+/// the outcome.
+fn trial_at_the_hit(o: &mut String, r: &TrialRecord) {
+    use std::fmt::Write as _;
     if let Some(a) = &r.arm {
         let _ = writeln!(
             o,
@@ -760,6 +874,4 @@ pub fn run_trial_detail(args: TrialArgs) -> Result<u8, BattingError> {
         let _ = writeln!(o, "no plan      {reason}");
     }
     let _ = writeln!(o, "outcome      {}", r.outcome.label());
-    emit(&o);
-    Ok(0)
 }
