@@ -338,70 +338,9 @@ const EDGE_BISECTIONS: usize = 40;
 /// resample finely again only the part whose θ₁ falls in the window, and pin the ends of the
 /// feasible stretches by bisection, so that the region and its corners are drawn sharply.
 fn sample_columns(ctx: &HitTime, settings: &Fig6Settings) -> Vec<StateColumn> {
-    let problem = ctx.problem;
-    let patches = problem.object.shape.as_shape().patches();
-    let density = SamplingDensity {
-        smooth: settings.coarse_smooth,
-        per_edge: settings.coarse_edge,
-        per_vertex: settings.coarse_vertex,
-    };
     let fine = settings.fine_samples.max(2);
     // Pass 1: coarse runs, resampled finely with a margin.
-    let mut runs: Vec<(usize, f64, f64)> = Vec::new();
-    for (pi, patch) in patches.iter().enumerate() {
-        let (lo, hi, periodic) = patch.parameter_range();
-        let coarse = patch.samples(&density);
-        let n = coarse.len();
-        let feasible: Vec<bool> = coarse
-            .iter()
-            .map(|&s| {
-                ctx.evaluate(pi, s)
-                    .1
-                    .iter()
-                    .any(|c| !c.intervals.is_empty())
-            })
-            .collect();
-        let mut idx: Vec<(isize, isize)> = Vec::new();
-        let mut i = 0;
-        while i < n {
-            if feasible[i] {
-                let a = i;
-                while i + 1 < n && feasible[i + 1] {
-                    i += 1;
-                }
-                idx.push((a as isize, i as isize));
-            }
-            i += 1;
-        }
-        if periodic && idx.len() > 1 {
-            let first = idx[0];
-            let last = idx[idx.len() - 1];
-            if first.0 == 0 && last.1 == n as isize - 1 {
-                idx.pop();
-                idx[0] = (last.0 - n as isize, first.1);
-            }
-        }
-        let step = if periodic {
-            (hi - lo) / n as f64
-        } else if n > 1 {
-            coarse[1] - coarse[0]
-        } else {
-            hi - lo
-        };
-        let origin = if periodic { lo } else { coarse[0] };
-        let m = settings.run_margin as f64;
-        for (a, b) in idx {
-            let mut sa = origin + step * (a as f64 - m);
-            let mut sb = origin + step * (b as f64 + m);
-            if periodic {
-                sb = sb.min(sa + (hi - lo));
-            } else {
-                sa = sa.max(lo);
-                sb = sb.min(hi);
-            }
-            runs.push((pi, sa, sb));
-        }
-    }
+    let runs = feasible_runs(ctx, settings);
     let first: Vec<StateColumn> = runs
         .iter()
         .enumerate()
@@ -435,7 +374,87 @@ fn sample_columns(ctx: &HitTime, settings: &Fig6Settings) -> Vec<StateColumn> {
         let (a, b) = ((lo - step).max(sa), (hi + step).min(sb));
         columns.extend(sample_range(ctx, r, pi, a, b, fine));
     }
-    // Pin the ends of feasible stretches.
+    pin_stretch_ends(ctx, columns)
+}
+
+/// The runs of feasible coarse samples on each patch, as (patch, start, end) parameter ranges
+/// widened by the settings' margin (periodic patches wrap their last run into the first).
+fn feasible_runs(ctx: &HitTime, settings: &Fig6Settings) -> Vec<(usize, f64, f64)> {
+    let patches = ctx.problem.object.shape.as_shape().patches();
+    let density = SamplingDensity {
+        smooth: settings.coarse_smooth,
+        per_edge: settings.coarse_edge,
+        per_vertex: settings.coarse_vertex,
+    };
+    let mut runs: Vec<(usize, f64, f64)> = Vec::new();
+    for (pi, patch) in patches.iter().enumerate() {
+        let (lo, hi, periodic) = patch.parameter_range();
+        let coarse = patch.samples(&density);
+        let n = coarse.len();
+        let feasible: Vec<bool> = coarse
+            .iter()
+            .map(|&s| {
+                ctx.evaluate(pi, s)
+                    .1
+                    .iter()
+                    .any(|c| !c.intervals.is_empty())
+            })
+            .collect();
+        let idx = index_runs(&feasible, periodic);
+        let step = if periodic {
+            (hi - lo) / n as f64
+        } else if n > 1 {
+            coarse[1] - coarse[0]
+        } else {
+            hi - lo
+        };
+        let origin = if periodic { lo } else { coarse[0] };
+        let m = settings.run_margin as f64;
+        for (a, b) in idx {
+            let mut sa = origin + step * (a as f64 - m);
+            let mut sb = origin + step * (b as f64 + m);
+            if periodic {
+                sb = sb.min(sa + (hi - lo));
+            } else {
+                sa = sa.max(lo);
+                sb = sb.min(hi);
+            }
+            runs.push((pi, sa, sb));
+        }
+    }
+    runs
+}
+
+/// The index ranges `[a, b]` of consecutive `true`s; on a periodic patch a run through the
+/// end continues from the start (its `a` is then negative).
+fn index_runs(feasible: &[bool], periodic: bool) -> Vec<(isize, isize)> {
+    let n = feasible.len();
+    let mut idx: Vec<(isize, isize)> = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if feasible[i] {
+            let a = i;
+            while i + 1 < n && feasible[i + 1] {
+                i += 1;
+            }
+            idx.push((a as isize, i as isize));
+        }
+        i += 1;
+    }
+    if periodic && idx.len() > 1 {
+        let first = idx[0];
+        let last = idx[idx.len() - 1];
+        if first.0 == 0 && last.1 == n as isize - 1 {
+            idx.pop();
+            idx[0] = (last.0 - n as isize, first.1);
+        }
+    }
+    idx
+}
+
+/// Sort the columns by (run, branch, root, parameter) and add, between each feasible and
+/// infeasible neighbour, the last feasible column found by bisection (the stretch's end).
+fn pin_stretch_ends(ctx: &HitTime, mut columns: Vec<StateColumn>) -> Vec<StateColumn> {
     columns.sort_by(|a, b| {
         (a.run, a.branch, a.root)
             .cmp(&(b.run, b.branch, b.root))
