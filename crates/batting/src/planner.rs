@@ -43,6 +43,69 @@ pub use warm::Planner;
 /// stage counts exactly IK's.
 const POSE_PREFILTER_SLACK: f64 = 1e-9;
 
+/// Relative room (of the magnitudes summed) by which [`ScanFrame::rejection`]'s body-frame
+/// `n̂ᵀp` and contact distances must clear a threshold: they differ from the world frame's
+/// (and IK's) by a few roundings, ~1e-16 of the magnitudes, which `√(l₁² − (n̂ᵀp)²)` amplifies
+/// to ~1e-11 m at most with `|n̂ᵀp|` this far inside `l₁`; so 1e-9 settles a stage only where
+/// the world frame and IK settle it the same way.
+const SCAN_FRAME_ROOM: f64 = 1e-9;
+
+/// What the scan's body-frame rejection needs of one hit time ([`ScanFrame::rejection`]).
+struct ScanFrame {
+    /// `Rᵀo` (m): the object's centre rotated back into its own frame.
+    origin: Vec2,
+    /// `l₁²` (m²).
+    l1_squared: f64,
+    /// `|n̂ᵀp|` above this (m) fails (19) for certain, below `inside` it holds for certain.
+    outside: f64,
+    inside: f64,
+    /// Contact distances `a` (m) at most `inner` or above `outer` fail (18) for certain.
+    inner: f64,
+    outer: f64,
+    /// The face's sign flip of (16), `−face`.
+    flip: f64,
+}
+
+impl ScanFrame {
+    fn new(ctx: &HitTime, boundary: &BoundarySamples) -> Self {
+        let arm = &ctx.problem.arm;
+        let origin = ctx.rotation.transpose() * ctx.object.position;
+        let margin = SCAN_FRAME_ROOM * (1.0 + origin.x.abs() + origin.y.abs() + boundary.extent);
+        ScanFrame {
+            origin,
+            l1_squared: arm.l1 * arm.l1,
+            outside: arm.l1 + margin,
+            inside: arm.l1 - margin,
+            inner: arm.l2 - POSE_PREFILTER_SLACK - margin,
+            outer: arm.l2 + arm.lb + POSE_PREFILTER_SLACK + margin,
+            flip: -arm.face().sign(),
+        }
+    }
+
+    /// [`HitTime::quick_pose_rejection`] for both branches from the body frame, without the
+    /// world contact: with `p = o + R p_b` and `n̂ = R n̂_b`, `n̂ᵀp = n̂_bᵀ(Rᵀo) + n̂_bᵀp_b` and
+    /// `n̂⊥ᵀp = n̂_b⊥ᵀ(Rᵀo) + n̂_b⊥ᵀp_b`, two dot products per sample. The stages of both
+    /// branches where (19) fails, or (18) fails for both, by more than the margin, so that they
+    /// are exactly the stages IK gives; `None` where the world contact must decide.
+    #[inline(always)]
+    fn rejection(&self, b: &BoundarySample) -> Option<[Stage; 2]> {
+        let (n, q) = (b.boundary.normal, self.origin);
+        let np = n.x * q.x + n.y * q.y + b.along;
+        let distance = np.abs();
+        if distance > self.outside {
+            return Some([Stage::Reachability; 2]);
+        }
+        if distance >= self.inside {
+            return None;
+        }
+        let t = n.x * q.y - n.y * q.x + b.across;
+        let reach = (self.l1_squared - np * np).sqrt();
+        let off = |a: f64| a <= self.inner || a > self.outer;
+        (off(self.flip * (t + reach)) && off(self.flip * (t - reach)))
+            .then_some([Stage::BatExtent; 2])
+    }
+}
+
 /// The chosen θ̇₁ is kept this far (rad/s) inside its feasible interval, so that every
 /// constraint holds strictly despite rounding; 1e-9 rad/s changes the energy by < 1e-8 J.
 pub const FEASIBILITY_MARGIN: f64 = 1e-9;
@@ -546,9 +609,6 @@ pub struct StageCounts {
 }
 
 impl StageCounts {
-    fn add(&mut self, stage: Stage) {
-        self.counts[stage as usize] += 1;
-    }
     fn merge(&mut self, other: &StageCounts) {
         for (a, b) in self.counts.iter_mut().zip(other.counts.iter()) {
             *a += b;
@@ -575,9 +635,38 @@ pub type SampledPatch = Vec<(f64, Vec<Candidate>)>;
 /// is computed once and shared by all hit times (the samples cost a `sin_cos` each).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct BoundarySamples {
-    /// Per patch (in [`Shape::patches`](crate::shapes::Shape::patches) order), each sample's
-    /// parameter and boundary point; empty for a patch not planned on.
-    rows: Vec<Vec<(f64, BoundaryPoint)>>,
+    /// Per patch (in [`Shape::patches`](crate::shapes::Shape::patches) order), each sample;
+    /// empty for a patch not planned on.
+    rows: Vec<Vec<BoundarySample>>,
+    /// The largest `|n̂_bᵀp_b| + |n̂_b⊥ᵀp_b|` of any sample (m): the scale of the body-frame
+    /// products in [`ScanFrame`]'s margin.
+    extent: f64,
+}
+
+/// One boundary sample: its parameter, body-frame point and normal, and the two body-frame
+/// products [`ScanFrame::rejection`] needs (fixed for a plan, like the point).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BoundarySample {
+    /// Contact parameter.
+    s: f64,
+    /// The body-frame boundary point at `s`.
+    boundary: BoundaryPoint,
+    /// `n̂_bᵀp_b` (m): the point along its own normal, body frame.
+    along: f64,
+    /// `n̂_b⊥ᵀp_b` (m): the point across its normal, body frame.
+    across: f64,
+}
+
+impl BoundarySample {
+    fn new(s: f64, boundary: BoundaryPoint) -> Self {
+        let (p, n) = (boundary.point, boundary.normal);
+        BoundarySample {
+            s,
+            boundary,
+            along: n.dot(&p),
+            across: crate::math::perp(n).dot(&p),
+        }
+    }
 }
 
 impl BoundarySamples {
@@ -598,13 +687,20 @@ impl BoundarySamples {
             .map(|patch| {
                 if uses_patch(&problem.settings, patch) {
                     let samples = patch.samples(&density);
-                    samples.into_iter().map(|s| (s, patch.eval(s))).collect()
+                    samples
+                        .into_iter()
+                        .map(|s| BoundarySample::new(s, patch.eval(s)))
+                        .collect()
                 } else {
                     Vec::new()
                 }
             })
-            .collect();
-        BoundarySamples { rows }
+            .collect::<Vec<Vec<BoundarySample>>>();
+        let extent = rows
+            .iter()
+            .flatten()
+            .fold(0.0_f64, |m, b| m.max(b.along.abs() + b.across.abs()));
+        BoundarySamples { rows, extent }
     }
 }
 
@@ -664,6 +760,10 @@ struct SampleRow {
     slots: Vec<Sample>,
     first: usize,
     end: usize,
+    /// Whether the slots between the end slots hold the boundary samples' parameters and
+    /// points already (the boundary is fixed for a [`Workspace`], and only the end slots are
+    /// ever rewritten), so that a scan of a reused row writes only what a hit time changes.
+    interior_set: bool,
 }
 
 impl SampleRow {
@@ -700,6 +800,7 @@ impl SampledRows {
             let n = row.len();
             if out_row.slots.len() != n + 2 {
                 out_row.slots.resize_with(n + 2, Sample::default);
+                out_row.interior_set = false;
             }
         }
     }
@@ -1221,22 +1322,40 @@ impl<'a> HitTime<'a> {
     /// Evaluate every sample of every patch (from the plan's shared `boundary`) into `out`,
     /// reusing its rows, slots and candidate vectors.
     fn sample_rows_into(&self, boundary: &BoundarySamples, prefilter: bool, out: &mut SampledRows) {
-        out.counts = StageCounts::default();
         out.shape_for(boundary);
+        let frame = ScanFrame::new(self, boundary);
+        let mut counts = [0; Stage::ALL.len()];
         for (pi, (row, out_row)) in boundary.rows.iter().zip(out.rows.iter_mut()).enumerate() {
             let n = row.len();
             out_row.first = 1;
             out_row.end = n + 1;
-            for (&(s, b), x) in row.iter().zip(out_row.slots[1..n + 1].iter_mut()) {
-                x.s = s;
-                x.boundary = b;
-                x.prefiltered = prefilter;
-                x.stages = self.evaluate_boundary_into(pi, s, b, prefilter, &mut x.candidates);
-                for st in x.stages {
-                    out.counts.add(st);
+            let set = out_row.interior_set;
+            for (b, x) in row.iter().zip(out_row.slots[1..n + 1].iter_mut()) {
+                if !set {
+                    x.s = b.s;
+                    x.boundary = b.boundary;
                 }
+                x.prefiltered = prefilter;
+                let stages = match frame.rejection(b) {
+                    Some(stages) => {
+                        x.candidates.clear();
+                        stages
+                    }
+                    None => self.evaluate_boundary_into(
+                        pi,
+                        b.s,
+                        b.boundary,
+                        prefilter,
+                        &mut x.candidates,
+                    ),
+                };
+                x.stages = stages;
+                counts[stages[0] as usize] += 1;
+                counts[stages[1] as usize] += 1;
             }
+            out_row.interior_set = true;
         }
+        out.counts = StageCounts { counts };
     }
 
     /// Sample every patch; returns the candidates per patch and sample, and the stage counts.
@@ -2467,5 +2586,69 @@ impl Infeasibility {
             "energy_model": problem.settings.energy_model.name(),
             "reason": reason,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{Scenario, BUILTINS};
+
+    /// A deterministic sequence in [0, 1) (the crate has no `rand`).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The scan's body-frame rejection never settles a sample differently from the world-frame
+    /// evaluation (quick rejection, then IK): wherever it gives stages, evaluating the sample
+    /// in full, without the prefilter, gives the same stages and no candidate. Over every
+    /// built-in scenario's boundary samples at random hit times, object angles and positions
+    /// near the arm (where the thresholds are met), about 10⁵ samples.
+    #[test]
+    fn body_frame_rejection_agrees_with_the_full_evaluation() {
+        let mut rng = Lcg(7);
+        let (mut settled, mut checked) = (0, 0);
+        for b in BUILTINS.iter() {
+            let scenario = Scenario::builtin(b.name).unwrap();
+            let problem = &scenario.problem;
+            let boundary = BoundarySamples::new(problem);
+            for _ in 0..300 {
+                let h = scenario.throw_time + 0.2 + 0.5 * rng.next();
+                let mut ctx = HitTime::new(problem, &scenario.throw, scenario.throw_time, h);
+                // Anywhere the contacts reach the thresholds: the bat spans 0.35..0.615 m from
+                // J₂, which is 0.55 m from J₁.
+                let (r, phi) = (0.2 + 1.0 * rng.next(), std::f64::consts::TAU * rng.next());
+                ctx.object.position = Vec2::new(r * phi.cos(), r * phi.sin());
+                ctx.object.angle = std::f64::consts::TAU * rng.next();
+                ctx.rotation = rotation(ctx.object.angle);
+                let frame = ScanFrame::new(&ctx, &boundary);
+                let mut out = Vec::new();
+                for (pi, row) in boundary.rows.iter().enumerate() {
+                    for x in row {
+                        checked += 1;
+                        let Some(stages) = frame.rejection(x) else {
+                            continue;
+                        };
+                        settled += 1;
+                        let full = ctx.evaluate_boundary_into(pi, x.s, x.boundary, false, &mut out);
+                        assert_eq!(stages, full, "{} s = {}", b.name, x.s);
+                        assert!(out.is_empty());
+                    }
+                }
+            }
+        }
+        // Most samples are settled in the body frame, and not all (IK decides the rest).
+        assert!(
+            settled > checked / 2 && settled < checked,
+            "{settled} of {checked}"
+        );
     }
 }
