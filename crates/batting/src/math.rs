@@ -418,99 +418,8 @@ pub fn golden_section_by(
     }
 }
 
-/// Iteration cap of [`brent_min`]: every second step at worst is a golden-section step, which
-/// shrinks the bracket by 0.618, so 400 steps shrink any bracket by 0.618²⁰⁰ ≈ 1e-42 (as
-/// [`golden_section_min`]'s cap); Brent's parabolic steps take well under 20 on smooth functions.
-const MAX_BRENT_ITERATIONS: usize = 400;
-
 /// A point of a function: the argument and its value (`+∞` where the function is undefined).
 pub type Point = (f64, f64);
-
-/// Brent's minimisation (R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973,
-/// ch. 5): parabolic steps through the three best points, golden-section steps where a
-/// parabola is not trusted (a non-finite value among them, a step leaving the bracket or
-/// longer than half the step before last). `a` and `b` bracket, with `x` between them and
-/// `f(x)` no larger than `f(a)`, `f(b)` (values of `+∞` count as undefined there); their values
-/// seed the first parabola, so `f` is not evaluated at them again. Stops when the best point
-/// is within `tol` of both ends of the bracket: for a unimodal `f` the minimiser is within
-/// `tol` of the returned point (as [`golden_section_min`]'s bracket of width `tol`), a local
-/// minimum otherwise. Returns the best point evaluated (or `x` itself).
-pub fn brent_min(mut f: impl FnMut(f64) -> f64, a: Point, x: Point, b: Point, tol: f64) -> Point {
-    // (3 − √5)/2: the golden section of the larger part of the bracket.
-    let golden = 0.5 * (3.0 - 5f64.sqrt());
-    let (lo, hi) = if a.0 <= b.0 { (a, b) } else { (b, a) };
-    let (mut a, mut b) = (lo.0, hi.0);
-    let (mut x, mut fx) = x;
-    // w: the second-best point, v: the previous w; seeded with the bracket's better end.
-    let ((mut w, mut fw), (mut v, mut fv)) = if lo.1 <= hi.1 { (lo, hi) } else { (hi, lo) };
-    // d: the last step, e: the step before it (a parabolic step must be shorter than e/2).
-    let (mut d, mut e) = (0.0_f64, b - a);
-    for _ in 0..MAX_BRENT_ITERATIONS {
-        let xm = 0.5 * (a + b);
-        // Half the tolerance, with room for the float spacing at x so steps always move.
-        let tol1 = 0.5 * tol + 2.0 * f64::EPSILON * x.abs();
-        let tol2 = 2.0 * tol1;
-        if !(x - xm).abs().is_finite() || (x - xm).abs() <= tol2 - 0.5 * (b - a) {
-            break;
-        }
-        let mut parabolic = false;
-        if e.abs() > tol1 {
-            let r = (x - w) * (fx - fv);
-            let q = (x - v) * (fx - fw);
-            let mut p = (x - v) * q - (x - w) * r;
-            let mut q = 2.0 * (q - r);
-            if q > 0.0 {
-                p = -p;
-            } else {
-                q = -q;
-            }
-            let previous = e;
-            // NaN (from an infinite value) fails every comparison: a golden step.
-            if p.abs() < (0.5 * q * previous).abs() && p > q * (a - x) && p < q * (b - x) {
-                e = d;
-                d = p / q;
-                let u = x + d;
-                if u - a < tol2 || b - u < tol2 {
-                    d = tol1.copysign(xm - x);
-                }
-                parabolic = true;
-            }
-        }
-        if !parabolic {
-            e = if x >= xm { a - x } else { b - x };
-            d = golden * e;
-        }
-        let u = if d.abs() >= tol1 {
-            x + d
-        } else {
-            x + tol1.copysign(d)
-        };
-        let fu = f(u);
-        if fu <= fx {
-            if u >= x {
-                a = x;
-            } else {
-                b = x;
-            }
-            (v, fv) = (w, fw);
-            (w, fw) = (x, fx);
-            (x, fx) = (u, fu);
-        } else {
-            if u < x {
-                a = u;
-            } else {
-                b = u;
-            }
-            if fu <= fw || w == x {
-                (v, fv) = (w, fw);
-                (w, fw) = (u, fu);
-            } else if fu <= fv || v == x || v == w {
-                (v, fv) = (u, fu);
-            }
-        }
-    }
-    (x, fx)
-}
 
 #[cfg(test)]
 mod tests {
@@ -522,84 +431,6 @@ mod tests {
         *state ^= *state >> 7;
         *state ^= *state << 17;
         (*state >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// The least value on a dense grid of `[a, b]` and where it is.
-    fn dense_min(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
-        let n = 200_000;
-        (0..=n)
-            .map(|i| a + (b - a) * i as f64 / n as f64)
-            .map(|x| (x, f(x)))
-            .fold((a, f64::INFINITY), |m, p| if p.1 < m.1 { p } else { m })
-    }
-
-    /// Brent's minimum agrees with a dense scan on unimodal functions of several kinds
-    /// (smooth, a kink, a minimum at a feasible range's end with `+∞` beyond it, flat-bottomed
-    /// quartics), and it takes far fewer evaluations than golden section on smooth ones.
-    #[test]
-    fn brent_agrees_with_dense_scan_on_unimodal_functions() {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let tol = 1e-9;
-        for trial in 0..400 {
-            let m = uniform(&mut state) * 2.0 - 1.0;
-            let k = 0.1 + 10.0 * uniform(&mut state);
-            let end = m + 0.05 + uniform(&mut state); // feasible range ends here
-            let kind = trial % 4;
-            let f = |x: f64| match kind {
-                0 => k * (x - m).powi(2) + (3.0 * (x - m)).sin().powi(2) * 0.1,
-                1 => k * (x - m).abs() + 0.3 * (x - m).max(0.0),
-                2 if x > end => f64::INFINITY,
-                2 => -k * x + 0.2 * x * x,
-                _ => k * (x - m).powi(4) + 0.01 * (x - m).powi(2),
-            };
-            let (a, b) = (-1.5, 2.5);
-            // A bracketing interior point: the best of a coarse grid (as the planner's samples).
-            let x0 = (1..40)
-                .map(|i| a + (b - a) * i as f64 / 40.0)
-                .min_by(|p, q| f(*p).total_cmp(&f(*q)))
-                .unwrap();
-            let calls = std::cell::Cell::new(0);
-            let counted = |x: f64| {
-                calls.set(calls.get() + 1);
-                f(x)
-            };
-            let (x, fx) = brent_min(counted, (a, f(a)), (x0, f(x0)), (b, f(b)), tol);
-            let (xs, fs) = dense_min(&f, a, b);
-            let grid = (b - a) / 200_000.0;
-            assert!(fx == f(x), "value returned is f(x)");
-            assert!(
-                fx <= fs + 1e-9 * (1.0 + fs.abs()),
-                "kind {kind}: {fx} above scan {fs}"
-            );
-            assert!(
-                (x - xs).abs() <= grid + tol,
-                "kind {kind}: {x} vs scan {xs}"
-            );
-            // Where the minimum is a kink or a range's end, it is placed to the tolerance; a
-            // smooth minimum only as well as the values resolve it (f(x) at f's rounding).
-            let (exact, kinked) = match kind {
-                1 => (m, true),
-                2 => (end.min(2.5 * k), end < 2.5 * k), // -k x + 0.2 x² falls up to x = 2.5 k
-                _ => (m, false),
-            };
-            if kinked {
-                assert!((x - exact).abs() <= tol, "kind {kind}: {x} vs {exact}");
-            } else {
-                assert!(
-                    fx <= f(exact) + 1e-14 * (1.0 + fx.abs()),
-                    "kind {kind}: {fx} vs {}",
-                    f(exact)
-                );
-            }
-            assert!(
-                calls.get() < MAX_BRENT_ITERATIONS,
-                "{} evaluations",
-                calls.get()
-            );
-            if kind == 0 {
-                assert!(calls.get() <= 25, "smooth: {} evaluations", calls.get());
-            }
-        }
     }
 
     /// The comparison form of golden section gives `golden_section_min`'s answer bit for bit.
@@ -620,38 +451,6 @@ mod tests {
             let tol = 10f64.powf(-3.0 - 9.0 * uniform(&mut state));
             let by = golden_section_by(|c, d| f(c) <= f(d), a, b, tol);
             assert_eq!(by.to_bits(), golden_section_min(f, a, b, tol).to_bits());
-        }
-    }
-
-    /// On a bumpy function Brent's answer is a local minimum within its bracket: no lower
-    /// value a tolerance either side, and never above the bracket's seed values.
-    #[test]
-    fn brent_finds_a_local_minimum_of_a_bumpy_function() {
-        let f = |x: f64| (x - 0.3).powi(2) + 0.02 * (40.0 * x).sin();
-        let tol = 1e-9;
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        for _ in 0..200 {
-            let a = uniform(&mut state) * 2.0 - 1.0;
-            let b = a + 0.01 + uniform(&mut state);
-            let x0 = a + (b - a) * (0.1 + 0.8 * uniform(&mut state));
-            if f(x0) > f(a) || f(x0) > f(b) {
-                continue; // not a bracket
-            }
-            let (x, fx) = brent_min(f, (a, f(a)), (x0, f(x0)), (b, f(b)), tol);
-            assert!(x >= a && x <= b && fx <= f(x0));
-            // A local minimum, or the bracket's end where the function still falls.
-            let interior = x - a > 2.0 * tol && b - x > 2.0 * tol;
-            if interior {
-                let slope = 2.0 * (x - 0.3) + 0.8 * (40.0 * x).cos();
-                let curvature = 2.0 - 32.0 * (40.0 * x).sin();
-                assert!(curvature > 0.0, "not a minimum at {x}");
-                assert!(
-                    slope.abs() * 1e-3 <= 1e-4 + curvature * 2.0 * tol * 1e-3,
-                    "slope {slope} at {x}"
-                );
-            }
-            let (_, fs) = dense_min(&f, (x - 1e-3).max(a), (x + 1e-3).min(b));
-            assert!(fx <= fs + 1e-12, "{fx} above the scan near it {fs}");
         }
     }
 

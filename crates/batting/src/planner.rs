@@ -21,7 +21,9 @@ use crate::impact::{
     arm_contact, arm_impact, arm_mobility, object_mobility, ImpactModel, ImpactObject,
     ImpactOutcome,
 };
-use crate::math::{brent_min, golden_section_by, golden_section_max, rotation, Point, Vec2};
+use crate::math::{
+    golden_section_by, golden_section_max, golden_section_min, rotation, Point, Vec2,
+};
 use crate::motion::{
     displacement_possible_from, ArmStart, FeasibleSet, Interval, SweepOrder, SwingProblem,
     SwingSegment, SwingTiming, VelocityLine,
@@ -1876,10 +1878,10 @@ impl RowRefiner<'_, '_> {
     }
 
     /// A feasible range found from one feasible parameter: both ends by [`Self::find_end`]
-    /// towards the infeasible `a` and `b`, then the energy's minimum between the ends.
+    /// towards the infeasible `a` and `b`, then the energy's minimum between the ends by
+    /// golden section.
     fn refine_range(&self, key: Key, found: f64, a: f64, b: f64, best: &mut Option<Candidate>) {
         let at_found = self.feasible(found, key);
-        let energy = energy_of(at_found.as_ref());
         if let Some(c) = &at_found {
             Self::offer(c.clone(), best);
         }
@@ -1889,59 +1891,32 @@ impl RowRefiner<'_, '_> {
         for c in [lo.candidate, hi.candidate].into_iter().flatten() {
             Self::offer(c, best);
         }
-        self.minimize_energy(key, lo_point, (found, energy), hi_point, best);
+        self.golden_energy(key, lo_point.0, hi_point.0, best);
     }
 
-    /// The energy's least value on `[a.0, b.0]` around `x` (each a parameter with its energy,
-    /// J, `+∞` where infeasible; `x` no higher than a sampled neighbour, the bracket's end
-    /// either a sample or a feasible range's end), offered: where an end is lower than `x`,
-    /// one evaluation a tolerance inside it shows whether the least energy is at that end (for
-    /// a unimodal energy, a value above the end's puts the minimiser within the tolerance of
-    /// it); otherwise Brent's method ([`brent_min`]) on the bracket that holds the minimum.
-    fn minimize_energy(
-        &self,
-        key: Key,
-        a: Point,
-        x: Point,
-        b: Point,
-        best: &mut Option<Candidate>,
-    ) {
-        if b.0 <= a.0 {
+    /// Golden-section minimum of the energy on `[a, b]` (infeasible counts as +∞), offered:
+    /// where [`Self::replay_at_end`] does not apply, the section evaluated in full.
+    fn golden_energy(&self, key: Key, a: f64, b: f64, best: &mut Option<Candidate>) {
+        if b <= a {
             return;
         }
-        // The least-energy candidate met: the minimum is one of the evaluated points, usually
-        // this one, which then is not evaluated again.
-        let least: std::cell::RefCell<Option<(f64, f64, Candidate)>> = Default::default();
+        // The least-energy candidate met: the section's answer is one of its evaluated points,
+        // usually this one, which then is not evaluated again.
+        let mut least: Option<(f64, f64, Candidate)> = None;
         let energy = |s: f64| {
             let found = self.feasible(s, key);
             let e = energy_of(found.as_ref());
-            let mut least = least.borrow_mut();
             if let Some(c) = found.filter(|_| least.as_ref().is_none_or(|l| e < l.1)) {
-                *least = Some((s, e, c));
+                least = Some((s, e, c));
             }
             e
         };
-        let mut brackets: [Option<(Point, Point, Point)>; 2] = [None, None];
-        for (k, (end, toward)) in [(a, x.0), (b, x.0)].into_iter().enumerate() {
-            let room = (toward - end.0).abs();
-            if end.1 >= x.1 || room <= self.tolerance {
-                continue;
-            }
-            let probe = end.0 + self.tolerance.copysign(toward - end.0);
-            let e = energy(probe);
-            if e < end.1 {
-                // Lower a tolerance inside: the minimum lies between the end and `x`.
-                let (lo, hi) = if end.0 < toward { (end, x) } else { (x, end) };
-                brackets[k] = Some((lo, (probe, e), hi));
-            }
-        }
-        if x.1 <= a.1 && x.1 <= b.1 {
-            brackets[0] = Some((a, x, b));
-        }
-        for (lo, at, hi) in brackets.into_iter().flatten() {
-            let _ = brent_min(energy, lo, at, hi, self.tolerance);
-        }
-        if let Some((_, _, c)) = least.into_inner() {
+        let s_best = golden_section_min(energy, a, b, self.tolerance);
+        let at_best = match least {
+            Some((s, _, c)) if s == s_best => Some(c),
+            _ => self.feasible(s_best, key),
+        };
+        if let Some(c) = at_best {
             Self::offer(c, best);
         }
     }
@@ -1998,14 +1973,24 @@ impl RowRefiner<'_, '_> {
             *count += 1;
             e
         };
+        let in_run = |x: f64| x >= lo_in && x <= hi_in;
+        // Outside the run the section meets other feasible ranges as the refinement would:
+        // evaluated, the existence-only predicate first ([`HitTime::key_slack`]).
         let feasible = |x: f64| -> bool {
-            if x >= lo_in && x <= hi_in {
-                true
-            } else if x <= lo_out || x >= hi_out {
-                false
-            } else {
-                real(x).is_finite()
+            if in_run(x) {
+                return true;
             }
+            let cached = known.borrow().0.iter().find(|p| p.0 == x).map(|p| p.1);
+            if let Some(e) = cached {
+                return e.is_finite();
+            }
+            if (x <= lo_out || x >= hi_out) && self.ctx.key_slack(self.patch, x, key).is_none() {
+                let (points, count) = &mut *known.borrow_mut();
+                points[*count % REPLAY_MEMORY] = (x, f64::INFINITY);
+                *count += 1;
+                return false;
+            }
+            real(x).is_finite()
         };
         // The golden section's evaluated points with their feasibility, as it records them.
         let section = std::cell::RefCell::new(Evaluated::default());
@@ -2021,7 +2006,7 @@ impl RowRefiner<'_, '_> {
             match (feasible(c), feasible(d)) {
                 (false, false) | (true, false) => true,
                 (false, true) => false,
-                (true, true) => {
+                (true, true) if in_run(c) && in_run(d) => {
                     let decided = if k == 0 {
                         (d >= lo_in + self.tolerance).then_some(true)
                     } else {
@@ -2029,6 +2014,7 @@ impl RowRefiner<'_, '_> {
                     };
                     decided.unwrap_or_else(|| real(c) <= real(d))
                 }
+                (true, true) => real(c) <= real(d),
             }
         };
         let s_best = golden_section_by(le, run.bracket.0, run.bracket.1, self.tolerance);
@@ -2154,7 +2140,7 @@ impl RowRefiner<'_, '_> {
                         };
                         covered = self.replay_at_end(key, &run, best);
                         if covered.is_none() {
-                            self.minimize_energy(key, sides[0], (s, e), sides[1], best);
+                            self.golden_energy(key, bracket.0, bracket.1, best);
                         }
                     }
                     for (k, end) in ends.into_iter().enumerate() {
