@@ -132,6 +132,18 @@ pub enum IkFailure {
     JointRange,
 }
 
+/// The link directions and the contact's distance along link 2 of one IK branch, before any
+/// angle is taken: the first, trigonometry-free half of [`ArmParams::inverse_kinematics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseDirections {
+    /// `l̂₁` (unit) of eq. (20).
+    pub l1_hat: Vec2,
+    /// `l̂₂` (unit) of eq. (16).
+    pub l2_hat: Vec2,
+    /// Distance `a` of the contact from J₂ along link 2 (m), in `(l₂, l₂ + l_b]`.
+    pub bat_distance: f64,
+}
+
 /// A pose that puts the bat's face on a contact point with the given normal (eqs. (16)-(18)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IkSolution {
@@ -364,6 +376,18 @@ impl ArmParams {
         n: Vec2,
         branch: usize,
     ) -> Result<IkSolution, IkFailure> {
+        self.pose_angles(self.pose_directions(p, n, branch)?)
+    }
+
+    /// [`ArmParams::inverse_kinematics`] up to its angles: (19), `l̂₁` of eq. (20), `l̂₂` of (16)
+    /// and the contact distance of (18), the same numbers bit for bit.
+    #[inline]
+    pub fn pose_directions(
+        &self,
+        p: Vec2,
+        n: Vec2,
+        branch: usize,
+    ) -> Result<PoseDirections, IkFailure> {
         let np = n.dot(&p);
         if np.abs() > self.l1 {
             return Err(IkFailure::Unreachable); // (19)
@@ -381,6 +405,22 @@ impl ArmParams {
         if !(a > self.l2 && a <= self.l2 + self.lb) {
             return Err(IkFailure::OffBat);
         }
+        Ok(PoseDirections {
+            l1_hat,
+            l2_hat,
+            bat_distance: a,
+        })
+    }
+
+    /// The rest of [`ArmParams::inverse_kinematics`]: the joint angles of `directions`
+    /// (eqs. (20)-(21)), checked against Θ₁ × Θ₂.
+    #[inline]
+    pub fn pose_angles(&self, directions: PoseDirections) -> Result<IkSolution, IkFailure> {
+        let PoseDirections {
+            l1_hat,
+            l2_hat,
+            bat_distance: a,
+        } = directions;
         let theta1_raw = l1_hat.y.atan2(l1_hat.x);
         let theta1 = self
             .theta1_in_range(theta1_raw)
@@ -393,7 +433,7 @@ impl ArmParams {
         Ok(IkSolution {
             theta: [theta1, theta2],
             bat_distance: a,
-            face,
+            face: self.face(),
         })
     }
 }

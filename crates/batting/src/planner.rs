@@ -641,6 +641,10 @@ pub struct BoundarySamples {
     /// The largest `|n̂_bᵀp_b| + |n̂_b⊥ᵀp_b|` of any sample (m): the scale of the body-frame
     /// products in [`ScanFrame`]'s margin.
     extent: f64,
+    /// Per joint, the directions `(unit(hi), unit(lo))` bounding the angles outside its range
+    /// (the arc from `hi` counter-clockwise to `lo`), where that arc is narrower than π
+    /// ([`SwingTimeTest`]); `None` otherwise.
+    joint_arcs: [Option<(Vec2, Vec2)>; 2],
 }
 
 /// One boundary sample: its parameter, body-frame point and normal, and the two body-frame
@@ -700,7 +704,17 @@ impl BoundarySamples {
             .iter()
             .flatten()
             .fold(0.0_f64, |m, b| m.max(b.along.abs() + b.across.abs()));
-        BoundarySamples { rows, extent }
+        let arm = &problem.arm;
+        let arc = |[lo, hi]: [f64; 2]| {
+            let width = hi - lo;
+            (width > std::f64::consts::PI && width < std::f64::consts::TAU)
+                .then(|| (crate::math::unit(hi), crate::math::unit(lo)))
+        };
+        BoundarySamples {
+            rows,
+            extent,
+            joint_arcs: [arc(arm.theta1_range), arc(arm.theta2_range)],
+        }
     }
 }
 
@@ -829,6 +843,91 @@ pub struct HitTime<'a> {
     /// forms that cut the last one first ([`SwingProblem::feasible_set_ordered`]; only the
     /// work depends on it, not the set).
     form_hint: std::cell::Cell<SweepOrder>,
+    /// Set by the scan (with the prefilter, from rest) while it samples: the closed forms by
+    /// which [`HitTime::evaluate_branch`] finds a pose out of time before taking its angles.
+    swing_time_test: std::cell::Cell<Option<SwingTimeTest>>,
+}
+
+/// The scan's test that a pose certainly passes the joint ranges and certainly fails the
+/// displacement prefilter (from rest), from its link directions alone: each angle's direction
+/// against its range's outside arc ([`BoundarySamples::joint_arcs`]; inside the range exactly
+/// where it is strictly clockwise of `unit(hi)` or counter-clockwise of `unit(lo)`, the arc
+/// being narrower than π), and the circular distance from the start angle above
+/// [`max_displacement`](crate::motion::max_displacement) `M` where `cos` of it is below
+/// `cos M`, each by [`SWING_TIME_ROOM`]. Then the stage is [`Stage::SwingTime`], as IK and the
+/// prefilter give, without the two `atan2` of the angles.
+#[derive(Debug, Clone, Copy)]
+struct SwingTimeTest {
+    joint_arcs: [(Vec2, Vec2); 2],
+    /// `unit(θ_k⁰)`.
+    start: [Vec2; 2],
+    /// `cos M_k`, or −2 where `M_k ≥ π` (no direction is further).
+    cos_reach: [f64; 2],
+}
+
+/// IK for the scan: `None` where [`SwingTimeTest::out_of_time`] settles the pose as out of time
+/// before its angles are taken, else [`ArmParams::inverse_kinematics`]'s answer.
+#[inline(never)]
+fn scan_pose(
+    arm: &ArmParams,
+    at: &Contact,
+    test: &SwingTimeTest,
+) -> Option<Result<IkSolution, IkFailure>> {
+    match arm.pose_directions(at.point, at.normal, at.branch) {
+        Ok(d) if test.out_of_time(&d) => None,
+        Ok(d) => Some(arm.pose_angles(d)),
+        Err(e) => Some(Err(e)),
+    }
+}
+
+/// Room (of unit vectors' cross and dot products, whose rounding is ~1e-16) by which
+/// [`SwingTimeTest`] must be certain.
+const SWING_TIME_ROOM: f64 = 1e-9;
+
+impl SwingTimeTest {
+    fn new(ctx: &HitTime, boundary: &BoundarySamples) -> Option<Self> {
+        let [Some(arc1), Some(arc2)] = boundary.joint_arcs else {
+            return None;
+        };
+        if !ctx.start.is_at_rest() {
+            return None;
+        }
+        let arm = &ctx.problem.arm;
+        let reach = |k: usize| {
+            let m = crate::motion::max_displacement(
+                ctx.time_available,
+                arm.velocity_limits[k],
+                arm.acceleration_limits[k],
+            );
+            if m < std::f64::consts::PI {
+                m.cos()
+            } else {
+                -2.0
+            }
+        };
+        Some(SwingTimeTest {
+            joint_arcs: [arc1, arc2],
+            start: ctx.start.theta.map(crate::math::unit),
+            cos_reach: [reach(0), reach(1)],
+        })
+    }
+
+    /// Whether the pose of `d` certainly lies in Θ₁ × Θ₂ and certainly cannot be reached from
+    /// rest in time.
+    #[inline(always)]
+    fn out_of_time(&self, d: &crate::arm::PoseDirections) -> bool {
+        use crate::math::cross;
+        let w1 = d.l1_hat;
+        // θ₂ is the angle from l̂₁ to l̂₂ (eq. (21)).
+        let w2 = Vec2::new(w1.dot(&d.l2_hat), cross(w1, d.l2_hat));
+        let inside = |(hi, lo): (Vec2, Vec2), w: Vec2| {
+            cross(hi, w) < -SWING_TIME_ROOM || cross(w, lo) < -SWING_TIME_ROOM
+        };
+        inside(self.joint_arcs[0], w1)
+            && inside(self.joint_arcs[1], w2)
+            && (w1.dot(&self.start[0]) < self.cos_reach[0] - SWING_TIME_ROOM
+                || w2.dot(&self.start[1]) < self.cos_reach[1] - SWING_TIME_ROOM)
+    }
 }
 
 impl<'a> HitTime<'a> {
@@ -849,6 +948,7 @@ impl<'a> HitTime<'a> {
             rotation: rotation(object.angle),
             reach: crate::reach::ReachCache::default(),
             form_hint: std::cell::Cell::new(SweepOrder::default()),
+            swing_time_test: std::cell::Cell::new(None),
         }
     }
 
@@ -1081,7 +1181,14 @@ impl<'a> HitTime<'a> {
         sink: &mut dyn FnMut(Candidate),
     ) -> Stage {
         let arm = &self.problem.arm;
-        let pose = match arm.inverse_kinematics(at.point, at.normal, at.branch) {
+        let pose = match self.swing_time_test.get().filter(|_| prefilter) {
+            Some(test) => match scan_pose(arm, at, &test) {
+                Some(pose) => pose,
+                None => return Stage::SwingTime,
+            },
+            None => arm.inverse_kinematics(at.point, at.normal, at.branch),
+        };
+        let pose = match pose {
             Ok(pose) => pose,
             Err(IkFailure::Unreachable) => return Stage::Reachability,
             Err(IkFailure::OffBat) => return Stage::BatExtent,
@@ -1324,6 +1431,9 @@ impl<'a> HitTime<'a> {
     fn sample_rows_into(&self, boundary: &BoundarySamples, prefilter: bool, out: &mut SampledRows) {
         out.shape_for(boundary);
         let frame = ScanFrame::new(self, boundary);
+        if prefilter {
+            self.swing_time_test.set(SwingTimeTest::new(self, boundary));
+        }
         let mut counts = [0; Stage::ALL.len()];
         for (pi, (row, out_row)) in boundary.rows.iter().zip(out.rows.iter_mut()).enumerate() {
             let n = row.len();
@@ -1356,6 +1466,7 @@ impl<'a> HitTime<'a> {
             out_row.interior_set = true;
         }
         out.counts = StageCounts { counts };
+        self.swing_time_test.set(None);
     }
 
     /// Sample every patch; returns the candidates per patch and sample, and the stage counts.
@@ -2650,5 +2761,57 @@ mod tests {
             settled > checked / 2 && settled < checked,
             "{settled} of {checked}"
         );
+    }
+
+    /// The scan's out-of-time test never settles a pose that IK and the displacement prefilter
+    /// would not stop at the swing time: wherever `scan_pose` gives `None`, IK finds a pose in
+    /// the joint ranges and `displacement_possible_from` rejects it; elsewhere it gives IK's
+    /// answer bit for bit. Contacts at random on a disc around the arm, random normals and
+    /// times available, from rest at the initial pose.
+    #[test]
+    fn out_of_time_test_agrees_with_ik_and_the_prefilter() {
+        let mut rng = Lcg(11);
+        let scenario = Scenario::builtin("paper-ellipse").unwrap();
+        let problem = &scenario.problem;
+        let arm = &problem.arm;
+        let boundary = BoundarySamples::new(problem);
+        let (mut settled, mut posed) = (0, 0);
+        for _ in 0..200 {
+            let h = scenario.throw_time + 0.05 + 0.6 * rng.next();
+            let ctx = HitTime::new(problem, &scenario.throw, scenario.throw_time, h);
+            let test = SwingTimeTest::new(&ctx, &boundary).expect("Table I ranges, from rest");
+            for _ in 0..200 {
+                let (r, phi) = (1.2 * rng.next(), std::f64::consts::TAU * rng.next());
+                let psi = std::f64::consts::TAU * rng.next();
+                let at = Contact {
+                    patch: 0,
+                    parameter: 0.0,
+                    point: Vec2::new(r * phi.cos(), r * phi.sin()),
+                    normal: Vec2::new(psi.cos(), psi.sin()),
+                    branch: (rng.next() * 2.0) as usize,
+                };
+                let full = arm.inverse_kinematics(at.point, at.normal, at.branch);
+                match scan_pose(arm, &at, &test) {
+                    Some(pose) => assert_eq!(pose, full),
+                    None => {
+                        settled += 1;
+                        let pose = full.expect("a pose in the joint ranges");
+                        let delta = [
+                            pose.theta[0] - ctx.start.theta[0],
+                            pose.theta[1] - ctx.start.theta[1],
+                        ];
+                        assert!(!displacement_possible_from(
+                            delta,
+                            [0.0; 2],
+                            ctx.time_available,
+                            arm.velocity_limits,
+                            arm.acceleration_limits,
+                        ));
+                    }
+                }
+                posed += usize::from(full.is_ok());
+            }
+        }
+        assert!(settled > 0 && settled < posed, "{settled} of {posed} poses");
     }
 }
