@@ -310,34 +310,10 @@ pub fn segment_overlaps(shape: &ObjectShape, p0: Vec2, p1: Vec2) -> bool {
 
 /// Closest features of the segment `[p0, p1]` and the shape, all in the body frame.
 pub fn segment_proximity(shape: &ObjectShape, p0: Vec2, p1: Vec2) -> Proximity {
-    let axis = p1 - p0;
-    let len = axis.norm();
-    let u = if len > 0.0 {
-        axis / len
-    } else {
-        Vec2::new(1.0, 0.0)
-    };
-    let m = perp(u);
+    let line = BatLine::new(p0, p1);
     if segment_overlaps(shape, p0, p1) {
-        // Overlapping: report the segment point nearest the centre and the face normal towards
-        // the centre (only used when a window starts in overlap).
-        let s = if len > 0.0 {
-            (-p0.dot(&u) / len).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let side = if m.dot(&(-p0)) >= 0.0 { m } else { -m };
-        return Proximity {
-            distance: 0.0,
-            overlapping: true,
-            segment_parameter: s,
-            object_point: p0 + axis * s,
-            normal: side,
-            at_end: false,
-            flush: None,
-        };
+        return line.overlap();
     }
-    let sh = shape.as_shape();
     let mut best: Option<Proximity> = None;
     // A face candidate is offered first; an end replaces it only when nearer by more than the
     // slack (at a touch both are 0 up to rounding, and the face is the feature then).
@@ -349,66 +325,10 @@ pub fn segment_proximity(shape: &ObjectShape, p0: Vec2, p1: Vec2) -> Proximity {
             best = Some(p);
         }
     };
-    // (a) Face: the gap between the bat's line and the shape along ±m (a touch within the
-    // slack counts as gap 0).
-    let c_line = m.dot(&p0);
-    let s_minus = sh.support(-m);
-    let s_plus = sh.support(m);
-    let (lo, hi) = (m.dot(&s_minus), m.dot(&s_plus));
-    let face = if c_line <= lo + TOUCH_SLACK {
-        Some(((lo - c_line).max(0.0), s_minus, m))
-    } else if c_line >= hi - TOUCH_SLACK {
-        Some(((c_line - hi).max(0.0), s_plus, -m))
-    } else {
-        None
-    };
-    if let Some((gap, y, normal)) = face {
-        let lambda_of = |y: Vec2| {
-            if len > 0.0 {
-                u.dot(&(y - p0)) / len
-            } else {
-                0.0
-            }
-        };
-        // Within the segment, or within END_TOLERANCE of an end (then clamped to it).
-        let slack = if len > 0.0 { END_TOLERANCE / len } else { 0.0 };
-        let mut touch = Some((lambda_of(y), y))
-            .filter(|(l, _)| (-slack..=1.0 + slack).contains(l))
-            .map(|(l, y)| (l.clamp(0.0, 1.0), y));
-        let mut flush_ends = None;
-        if let ObjectShape::Polygon(poly) = shape {
-            // An edge flush on the bat: a line contact over the edge's part over the bat.
-            let level = normal.dot(&y);
-            let flush: Vec<Vec2> = poly
-                .hull
-                .iter()
-                .copied()
-                .filter(|v| (normal.dot(v) - level).abs() <= FLUSH_TOLERANCE)
-                .collect();
-            if flush.len() == 2 {
-                let (l0, l1) = (lambda_of(flush[0]), lambda_of(flush[1]));
-                let (a, b) = (l0.min(l1).max(0.0), l0.max(l1).min(1.0));
-                if a <= b && l0 != l1 {
-                    let at = |l: f64| flush[0] + (flush[1] - flush[0]) * ((l - l0) / (l1 - l0));
-                    let mid = 0.5 * (a + b);
-                    touch = Some((mid, at(mid)));
-                    flush_ends = Some([at(a), at(b)]);
-                }
-            }
-        }
-        if let Some((lambda, y)) = touch {
-            offer(Proximity {
-                distance: gap,
-                overlapping: false,
-                segment_parameter: lambda,
-                object_point: y,
-                normal,
-                at_end: false,
-                flush: flush_ends,
-            });
-        }
+    if let Some(face) = line.face_proximity(shape) {
+        offer(face);
     }
-    // (b) The two ends.
+    // The two ends.
     for (param, q) in [(0.0, p0), (1.0, p1)] {
         if let Some((d, y, normal)) = point_distance(shape, q) {
             offer(Proximity {
@@ -427,10 +347,142 @@ pub fn segment_proximity(shape: &ObjectShape, p0: Vec2, p1: Vec2) -> Proximity {
         overlapping: true,
         segment_parameter: 0.0,
         object_point: p0,
-        normal: m,
+        normal: line.m,
         at_end: false,
         flush: None,
     })
+}
+
+/// The bat's segment `p0 → p1` in the object's frame: its direction and face normal.
+struct BatLine {
+    /// The segment's start (m).
+    p0: Vec2,
+    /// `p1 − p0` (m).
+    axis: Vec2,
+    /// The segment's length (m).
+    len: f64,
+    /// Unit direction along the segment.
+    u: Vec2,
+    /// Unit face normal `u⊥`.
+    m: Vec2,
+}
+
+impl BatLine {
+    fn new(p0: Vec2, p1: Vec2) -> Self {
+        let axis = p1 - p0;
+        let len = axis.norm();
+        let u = if len > 0.0 {
+            axis / len
+        } else {
+            Vec2::new(1.0, 0.0)
+        };
+        BatLine {
+            p0,
+            axis,
+            len,
+            u,
+            m: perp(u),
+        }
+    }
+
+    /// The segment parameter (0 at `p0`, 1 at `p1`) of `y`'s projection.
+    fn parameter_of(&self, y: Vec2) -> f64 {
+        if self.len > 0.0 {
+            self.u.dot(&(y - self.p0)) / self.len
+        } else {
+            0.0
+        }
+    }
+
+    /// Overlapping: the segment point nearest the centre and the face normal towards the
+    /// centre (only used when a window starts in overlap).
+    fn overlap(&self) -> Proximity {
+        let s = if self.len > 0.0 {
+            (-self.p0.dot(&self.u) / self.len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let side = if self.m.dot(&(-self.p0)) >= 0.0 {
+            self.m
+        } else {
+            -self.m
+        };
+        Proximity {
+            distance: 0.0,
+            overlapping: true,
+            segment_parameter: s,
+            object_point: self.p0 + self.axis * s,
+            normal: side,
+            at_end: false,
+            flush: None,
+        }
+    }
+
+    /// The face candidate: the gap between the bat's line and the shape along ±m (a touch
+    /// within the slack counts as gap 0), where the shape's support point projects within the
+    /// segment, or within [`END_TOLERANCE`] of an end (then clamped to it); a polygon's edge
+    /// flush on the bat gives a line contact over the edge's part over the bat.
+    fn face_proximity(&self, shape: &ObjectShape) -> Option<Proximity> {
+        let sh = shape.as_shape();
+        let m = self.m;
+        let c_line = m.dot(&self.p0);
+        let s_minus = sh.support(-m);
+        let s_plus = sh.support(m);
+        let (lo, hi) = (m.dot(&s_minus), m.dot(&s_plus));
+        let (gap, y, normal) = if c_line <= lo + TOUCH_SLACK {
+            ((lo - c_line).max(0.0), s_minus, m)
+        } else if c_line >= hi - TOUCH_SLACK {
+            ((c_line - hi).max(0.0), s_plus, -m)
+        } else {
+            return None;
+        };
+        let slack = if self.len > 0.0 {
+            END_TOLERANCE / self.len
+        } else {
+            0.0
+        };
+        let mut touch = Some((self.parameter_of(y), y))
+            .filter(|(l, _)| (-slack..=1.0 + slack).contains(l))
+            .map(|(l, y)| (l.clamp(0.0, 1.0), y));
+        let mut flush_ends = None;
+        if let ObjectShape::Polygon(poly) = shape {
+            if let Some((mid, ends)) = self.flush_edge(&poly.hull, normal, y) {
+                touch = Some(mid);
+                flush_ends = Some(ends);
+            }
+        }
+        touch.map(|(lambda, y)| Proximity {
+            distance: gap,
+            overlapping: false,
+            segment_parameter: lambda,
+            object_point: y,
+            normal,
+            at_end: false,
+            flush: flush_ends,
+        })
+    }
+
+    /// An edge of the hull flush with the face at the support point `y`: the middle of its
+    /// part over the bat (parameter, point) and that part's two ends.
+    fn flush_edge(&self, hull: &[Vec2], normal: Vec2, y: Vec2) -> Option<((f64, Vec2), [Vec2; 2])> {
+        let level = normal.dot(&y);
+        let flush: Vec<Vec2> = hull
+            .iter()
+            .copied()
+            .filter(|v| (normal.dot(v) - level).abs() <= FLUSH_TOLERANCE)
+            .collect();
+        if flush.len() != 2 {
+            return None;
+        }
+        let (l0, l1) = (self.parameter_of(flush[0]), self.parameter_of(flush[1]));
+        let (a, b) = (l0.min(l1).max(0.0), l0.max(l1).min(1.0));
+        if a > b || l0 == l1 {
+            return None;
+        }
+        let at = |l: f64| flush[0] + (flush[1] - flush[0]) * ((l - l0) / (l1 - l0));
+        let mid = 0.5 * (a + b);
+        Some(((mid, at(mid)), [at(a), at(b)]))
+    }
 }
 
 /// The bat and the object at one instant, in the world frame.
