@@ -481,8 +481,8 @@ pub struct RobotLoop {
     /// Whether the attempt under way takes over a swing under way.
     takeover: bool,
     no_plan_reason: Option<KeptReason>,
-    /// Under [`Forecasting::ExecutedPlan`], the current plan's forecast inputs (`None` if it
-    /// cannot be forecast).
+    /// Under [`Forecasting::ExecutedPlan`], the current plan's forecast inputs (`None` before a
+    /// plan is adopted).
     current_forecast: Option<ForecastInput>,
 }
 
@@ -952,9 +952,7 @@ impl RobotLoop {
     /// [`Forecasting::ExecutedPlan`] the adopt stage keeps its inputs instead).
     fn score(&self, plan: Box<Plan>, aim: Option<Aerodynamics>, miss: Option<f64>) -> Scored {
         let forecast = match self.settings.forecasting {
-            Forecasting::EveryPlan => self
-                .forecast_input(&plan)
-                .and_then(|f| f.run(&self.problem, &plan)),
+            Forecasting::EveryPlan => self.forecast_input(&plan).run(&self.problem, &plan),
             Forecasting::ExecutedPlan => None,
         };
         Scored {
@@ -999,7 +997,7 @@ impl RobotLoop {
             swing.push(plan.segment());
             if self.settings.forecasting == Forecasting::ExecutedPlan {
                 // Taken now: the EKF moves on with the next frame.
-                self.current_forecast = self.forecast_input(&plan);
+                self.current_forecast = Some(self.forecast_input(&plan));
             }
             self.current = Some(LoopPlan {
                 plan,
@@ -1065,41 +1063,29 @@ impl RobotLoop {
     /// estimated), and the planner's `[uncertainty]` for every other source. `None` when the
     /// EKF cannot predict that far.
     fn uncertainty_at(&self, hit_time: f64, aero: Aerodynamics) -> Option<Uncertainty> {
-        let mut u = self.problem.settings.uncertainty.clone();
-        u.belief.drag = aero.drag;
-        u.belief.magnus = aero.magnus;
-        match &self.sensor {
-            Sensor::Camera(ekf) => {
-                u.object_covariance = ekf.predict(hit_time)?.1
-                    + u.camera_calibration.bias_covariance(
-                        ekf.camera(),
-                        &ekf.state()?,
-                        hit_time - ekf.time(),
-                        ekf.track_angle(),
-                    );
-                if let Some((_, k_std)) = ekf.drag_estimate() {
-                    u.drag_std = k_std;
-                }
-            }
-            Sensor::Perfect(_) => u.object_covariance = Default::default(),
-        }
-        Some(u)
+        let ekf = match &self.sensor {
+            Sensor::Camera(ekf) => Some(&**ekf),
+            Sensor::Perfect(_) => None,
+        };
+        uncertainty_from(&self.problem.settings.uncertainty, ekf, hit_time, aero)
     }
 
     /// What a plan's success probability under the loop's belief is computed from: the
     /// uncertainty of [`RobotLoop::uncertainty_at`] at the plan's hit time under the
     /// aerodynamics the loop now believes (the EKF's drag estimate and its std, the believed
     /// Magnus constant: what the aim stage compensated with), so that the forecast's mean
-    /// flight is the aim's. `None` if the EKF cannot predict to the hit time.
-    fn forecast_input(&self, plan: &Plan) -> Option<ForecastInput> {
-        let aero = match &self.sensor {
-            Sensor::Camera(ekf) => ekf.aerodynamics().unwrap_or(self.aero),
-            Sensor::Perfect(_) => self.aero,
+    /// flight is the aim's; the EKF is kept as it is now, to predict when the forecast runs.
+    fn forecast_input(&self, plan: &Plan) -> ForecastInput {
+        let (ekf, aero) = match &self.sensor {
+            Sensor::Camera(ekf) => (Some(ekf.clone()), ekf.aerodynamics().unwrap_or(self.aero)),
+            Sensor::Perfect(_) => (None, self.aero),
         };
-        Some(ForecastInput {
-            uncertainty: self.uncertainty_at(plan.hit_time, aero)?,
+        ForecastInput {
+            ekf,
+            hit_time: plan.hit_time,
+            aero,
             initial_angles: self.problem.arm.initial_angles,
-        })
+        }
     }
 
     /// Stage objective (issue 9), for `probability` and `energy_within` (other outcomes pass
@@ -1250,20 +1236,64 @@ impl DeferredReason {
     }
 }
 
-/// What a plan's success probability is computed from, taken when the plan was made.
+/// The uncertainty a plan hitting at `hit_time` (s) meets ([`RobotLoop::uncertainty_at`]):
+/// the planner's `[uncertainty]` settings `settings` with the believed `aero`, and the object's
+/// covariance of `ekf` predicted to the hit (none under perfect sensing, `ekf` `None`).
+fn uncertainty_from(
+    settings: &Uncertainty,
+    ekf: Option<&Ekf>,
+    hit_time: f64,
+    aero: Aerodynamics,
+) -> Option<Uncertainty> {
+    let mut u = settings.clone();
+    u.belief.drag = aero.drag;
+    u.belief.magnus = aero.magnus;
+    match ekf {
+        Some(ekf) => {
+            u.object_covariance = ekf.predict(hit_time)?.1
+                + u.camera_calibration.bias_covariance(
+                    ekf.camera(),
+                    &ekf.state()?,
+                    hit_time - ekf.time(),
+                    ekf.track_angle(),
+                );
+            if let Some((_, k_std)) = ekf.drag_estimate() {
+                u.drag_std = k_std;
+            }
+        }
+        None => u.object_covariance = Default::default(),
+    }
+    Some(u)
+}
+
+/// What a plan's success probability is computed from, taken when the plan was made: the
+/// estimator as it was then (its covariance is predicted to the hit only when the forecast
+/// runs, which under [`Forecasting::ExecutedPlan`] is once per throw).
 #[derive(Debug, Clone)]
 struct ForecastInput {
-    /// The uncertainty the plan meets, the EKF's covariance at the hit included.
-    uncertainty: crate::uncertainty::Uncertainty,
+    /// The EKF when the plan was made (`None` under perfect sensing).
+    ekf: Option<Box<Ekf>>,
+    /// The plan's hit time (s).
+    hit_time: f64,
+    /// The aerodynamics the loop believed (the EKF's drag estimate, the believed Magnus
+    /// constant).
+    aero: Aerodynamics,
     /// The arm's initial angles the plan's swing starts from (rad).
     initial_angles: [f64; 2],
 }
 
 impl ForecastInput {
     /// The forecast of `plan` ([`crate::uncertainty::forecast`]) for `problem` with the initial
-    /// angles held here.
+    /// angles held here, under the uncertainty of [`uncertainty_from`] (`None` if the EKF
+    /// cannot predict to the hit time).
     fn run(&self, problem: &Problem, plan: &Plan) -> Option<crate::uncertainty::Forecast> {
-        let forecast = |p: &Problem| crate::uncertainty::forecast(p, plan, &self.uncertainty);
+        let uncertainty = uncertainty_from(
+            &problem.settings.uncertainty,
+            self.ekf.as_deref(),
+            self.hit_time,
+            self.aero,
+        )?;
+        let forecast = |p: &Problem| crate::uncertainty::forecast(p, plan, &uncertainty);
         if problem.arm.initial_angles == self.initial_angles {
             forecast(problem)
         } else {
@@ -1694,17 +1724,103 @@ pub fn dragged_arrival(
         angular_velocity: plan.impact.object_angular_velocity,
     };
     let floor = model.floor.min(problem.target.y);
-    let f = Flight::simulate(
-        after,
-        plan.hit_time,
-        aero,
-        problem.gravity,
-        model.step,
-        floor,
-        model.horizon,
-    );
+    let f = if aero == Aerodynamics::NONE || !(model.step >= MIN_ARRIVAL_STEP) {
+        Flight::simulate(
+            after,
+            plan.hit_time,
+            aero,
+            problem.gravity,
+            model.step,
+            floor,
+            model.horizon,
+        )
+    } else {
+        flight_past_closest(after, plan.hit_time, aero, problem, model, floor)
+    };
     let (t, d) = f.closest_approach(problem.target);
     (f.state_at(t).position, d)
+}
+
+/// Below this RK4 step (s) [`dragged_arrival`] flies the whole flight: [`flight_past_closest`]
+/// takes one RK4 step per sample, as [`Aerodynamics::propagate`] does over a step of at most
+/// itself (`⌈h/h⌉ = 1`) above its 1 ns floor.
+const MIN_ARRIVAL_STEP: f64 = 1e-6;
+
+/// The lift may bend a descending flight upwards by at most this share of gravity for
+/// [`flight_past_closest`] to stop (a factor 2 on the bound of the lift, against the RK4
+/// samples' departure from the exact flight's energy).
+const LIFT_SHARE_OF_GRAVITY: f64 = 0.5;
+
+/// A descending sample must be below the target by this much more than the closest sample so
+/// far (m) for [`flight_past_closest`] to stop: far above the RK4 samples' departure from the
+/// exact flight (below 10⁻¹⁰ m over the flight at 1 ms) and a distance's rounding.
+const STOP_MARGIN: f64 = 1e-6;
+
+/// [`Flight::simulate`] under drag or lift (`aero` not [`Aerodynamics::NONE`]) with RK4 step
+/// `model.step ≥` [`MIN_ARRIVAL_STEP`], stopped once no later sample can come closer to the
+/// target than the closest so far (and two samples past it), so that [`Flight::closest_approach`]
+/// and [`Flight::state_at`] give the whole flight's answer bitwise: the same samples, the same
+/// closest sample, its golden-section bracket within the samples kept.
+///
+/// Why no later sample comes closer, at a sample `(p, v)` below the target's height `q_y` and
+/// descending (`v_y < 0`): the flight's energy `½|v|² + g y` does not grow (drag takes it, the
+/// lift does no work), so later speeds are at most `V = (|v|² + 2g(p_y − floor + 1 m))^½` until
+/// the flight ends a step below the floor. Where `v_y = 0` the vertical acceleration is
+/// `k_M ω v_x − g ≤ |k_M ω| V − g < 0` when `|k_M ω| V ≤ g/2`, so the flight keeps descending:
+/// every later sample is below `p_y`, at least `q_y − p_y` from the target. The flight stops
+/// when that exceeds the closest sample's distance by [`STOP_MARGIN`].
+fn flight_past_closest(
+    start: ObjectState,
+    start_time: f64,
+    aero: Aerodynamics,
+    problem: &Problem,
+    model: &FlightModel,
+    floor: f64,
+) -> Flight {
+    let (g, h, target) = (problem.gravity, model.step, problem.target);
+    let max_steps = (model.horizon / h).ceil().max(1.0) as usize;
+    let mut states = Vec::with_capacity(max_steps.min(4096) + 1);
+    states.push(start);
+    let distance = |s: &ObjectState| (s.position - target).norm();
+    let mut best = (0, distance(&start));
+    let omega = start.angular_velocity;
+    let lift = (aero.magnus * omega).abs();
+    let (mut p, mut v, mut angle) = (start.position, start.velocity, start.angle);
+    for k in 1..=max_steps {
+        // Aerodynamics::propagate over one step of h at most h: one RK4 step.
+        let step = aero.rk4_step(v, omega, g, h);
+        p += step.position_change;
+        v += step.velocity_change;
+        angle += omega * h;
+        let s = ObjectState {
+            position: p,
+            angle,
+            velocity: v,
+            angular_velocity: omega,
+        };
+        states.push(s);
+        let d = distance(&s);
+        if d.total_cmp(&best.1) == std::cmp::Ordering::Less {
+            best = (k, d);
+        }
+        if p.y < floor {
+            break;
+        }
+        let below = target.y - p.y;
+        if k >= best.0 + 2 && v.y < 0.0 && below > best.1 + STOP_MARGIN {
+            let speed_bound = (v.norm_squared() + 2.0 * g * (p.y - floor + 1.0)).sqrt();
+            if lift * speed_bound <= LIFT_SHARE_OF_GRAVITY * g {
+                break;
+            }
+        }
+    }
+    Flight {
+        start_time,
+        step: h,
+        states,
+        aero,
+        gravity: g,
+    }
 }
 
 /// Drag compensation of a plan's aim (`iterations` times): the planned post-impact flight is
@@ -1831,6 +1947,70 @@ mod tests {
         assert!(plan.miss_distance < 1e-6);
         // The scenario's nominal drag would have aimed elsewhere.
         assert!(miss(problem.object.aerodynamics) > 0.01);
+    }
+
+    /// The dragged arrival's flight stopped once no later sample can come closer
+    /// ([`flight_past_closest`]) gives the whole flight's closest approach bitwise, for drags
+    /// and spins from none to far beyond a ping-pong ball's (where the lift bound keeps it
+    /// flying), and for targets above and below the flight.
+    #[test]
+    fn the_stopped_dragged_flight_gives_the_whole_flights_closest_approach() {
+        let s = crate::scenario::Scenario::builtin("pingpong").unwrap();
+        let PlanOutcome::Planned(plan) = s.problem.plan(&s.throw, s.throw_time) else {
+            panic!("the scenario plans");
+        };
+        let model = FlightModel::default();
+        let (mut compared, mut stopped, mut flown) = (0, 0, 0);
+        for drag in [0.0, 0.05, 0.131, 0.4] {
+            for magnus in [0.0, 0.005, -0.02, 0.3, 5.0] {
+                for lift in [-3.0, -1.0, 0.0, 0.4, 1.5] {
+                    let aero = Aerodynamics { drag, magnus };
+                    if aero == Aerodynamics::NONE {
+                        continue;
+                    }
+                    let mut problem = s.problem.clone();
+                    problem.target.y += lift;
+                    let floor = model.floor.min(problem.target.y);
+                    let after = ObjectState {
+                        position: plan.object_at_impact.position,
+                        angle: plan.object_at_impact.angle,
+                        velocity: plan.impact.object_velocity,
+                        angular_velocity: plan.impact.object_angular_velocity,
+                    };
+                    let g = problem.gravity;
+                    let whole = Flight::simulate(
+                        after,
+                        plan.hit_time,
+                        aero,
+                        g,
+                        model.step,
+                        floor,
+                        model.horizon,
+                    );
+                    let short =
+                        flight_past_closest(after, plan.hit_time, aero, &problem, &model, floor);
+                    assert_eq!(short.states[..], whole.states[..short.states.len()]);
+                    let (t, d) = whole.closest_approach(problem.target);
+                    let expected = (whole.state_at(t).position, d);
+                    assert_eq!(
+                        dragged_arrival(&problem, &plan, aero, &model),
+                        expected,
+                        "drag {drag} magnus {magnus} target {lift} m higher"
+                    );
+                    compared += 1;
+                    if short.states.len() < whole.states.len() {
+                        stopped += 1;
+                    } else {
+                        flown += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            stopped >= 10 && flown >= 5,
+            "{stopped} stopped, {flown} flown whole"
+        );
+        assert_eq!(compared, stopped + flown);
     }
 
     /// The enum serialises to the one-line strings traces and `batting serve` carried when the
