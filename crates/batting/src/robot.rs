@@ -1724,7 +1724,9 @@ pub fn dragged_arrival(
         angular_velocity: plan.impact.object_angular_velocity,
     };
     let floor = model.floor.min(problem.target.y);
-    let f = if aero == Aerodynamics::NONE || !(model.step >= MIN_ARRIVAL_STEP) {
+    // A NaN step flies the whole flight too.
+    let stoppable = model.step >= MIN_ARRIVAL_STEP && aero != Aerodynamics::NONE;
+    let f = if !stoppable {
         Flight::simulate(
             after,
             plan.hit_time,
