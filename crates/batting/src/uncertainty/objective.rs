@@ -19,7 +19,10 @@
 //! state's θ̇₁ is then refined by golden section on its interval. One forecast per interval
 //! keeps a plan to a few tens of forecasts (README "Success probability": the cost per plan).
 
-use super::{forecast_with, Accuracy, Uncertainty, SEARCH_TOLERANCE};
+use super::{
+    forecast_with, forward_model, linearise, outcome_probabilities, Accuracy, Uncertainty,
+    SEARCH_TOLERANCE,
+};
 use crate::energy::EnergyQuadratic;
 use crate::error::BattingError;
 use crate::flight::ObjectState;
@@ -168,6 +171,43 @@ fn score(problem: &Problem, plan: &Plan, uncertainty: &Uncertainty, accuracy: Ac
     forecast_with(problem, plan, uncertainty, accuracy).map_or(0.0, |f| f.success_probability)
 }
 
+/// How the final θ̇₁ refinement scores its golden-section trial points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Ranking {
+    /// Every trial point with the full forecast ([`score`]: for a polygon, the angle
+    /// quadrature's 9 re-linearised nodes). The reference the fast ranking is tested against.
+    Full,
+    /// The trial points with the linear forecast ([`linear_score`]: one linearisation, no angle
+    /// quadrature; a tenth of a polygon's full forecast, the same for a ball or an ellipse,
+    /// whose forecast has no angle quadrature). The point it finds is then scored in full and
+    /// replaces the best state only if [`better`] says so in full, so the chosen plan's score
+    /// is always a full one and the ranking can only lose the gain the refinement would have
+    /// found; over the hexagon's lab throws the full refinement found none (its optimum sat on
+    /// the interval's energy end, already scanned: test `fast_ranking_picks_the_full_rankings_plans`).
+    #[default]
+    Fast,
+}
+
+/// The linear forecast's success probability of `plan` at `accuracy` (the forecast without the
+/// polygon's angle quadrature), 0 when the propagation fails. Equal to [`score`] when the
+/// object's contact follows the bat's normal (a ball, an ellipse).
+fn linear_score(
+    problem: &Problem,
+    plan: &Plan,
+    uncertainty: &Uncertainty,
+    accuracy: Accuracy,
+) -> f64 {
+    let model = forward_model(problem, plan, &uncertainty.belief);
+    let Some((mean, jac)) = linearise(&model) else {
+        return 0.0;
+    };
+    let sigma = uncertainty.source_covariance();
+    let cov3 = jac * sigma * jac.transpose();
+    let cov3 = (cov3 + cov3.transpose()) * 0.5;
+    let r = uncertainty.success_radius;
+    outcome_probabilities(&mean, &cov3, &problem.arm, r, accuracy).0
+}
+
 /// The plan at candidate `c`'s θ̇₁ = `theta1_dot` (feasible), with its success probability.
 fn plan_at(
     problem: &Problem,
@@ -176,6 +216,19 @@ fn plan_at(
     theta1_dot: f64,
     uncertainty: &Uncertainty,
     accuracy: Accuracy,
+) -> Option<Scored> {
+    plan_scored_by(problem, ctx, c, theta1_dot, |plan| {
+        score(problem, plan, uncertainty, accuracy)
+    })
+}
+
+/// The plan at candidate `c`'s θ̇₁ = `theta1_dot` (feasible), scored by `scorer`.
+fn plan_scored_by(
+    problem: &Problem,
+    ctx: &HitTime,
+    c: &Candidate,
+    theta1_dot: f64,
+    scorer: impl Fn(&Plan) -> f64,
 ) -> Option<Scored> {
     if !c.swing.is_feasible(theta1_dot) {
         return None;
@@ -191,7 +244,7 @@ fn plan_at(
     let mut at = c.clone();
     at.optimum = Some((theta1_dot, energy));
     let plan = problem.build_plan(ctx, at, Default::default(), 0, true)?;
-    let probability = score(problem, &plan, uncertainty, accuracy);
+    let probability = scorer(&plan);
     Some(Scored { plan, probability })
 }
 
@@ -228,12 +281,24 @@ fn better(objective: Objective, a: &Scored, b: &Scored) -> bool {
 }
 
 /// Plan under `problem.settings.objective` for an object in `state` at `now`, judging plans
-/// with `uncertainty`. With [`Objective::Energy`] this is [`Problem::plan`].
+/// with `uncertainty`. With [`Objective::Energy`] this is [`Problem::plan`]. The θ̇₁
+/// refinement ranks with [`Ranking::Fast`].
 pub fn plan_with_objective(
     problem: &Problem,
     state: &ObjectState,
     now: f64,
     uncertainty: &Uncertainty,
+) -> PlanOutcome {
+    plan_with_objective_ranked(problem, state, now, uncertainty, Ranking::Fast)
+}
+
+/// [`plan_with_objective`] with the θ̇₁ refinement ranked by `ranking`.
+pub fn plan_with_objective_ranked(
+    problem: &Problem,
+    state: &ObjectState,
+    now: f64,
+    uncertainty: &Uncertainty,
+    ranking: Ranking,
 ) -> PlanOutcome {
     let objective = problem.settings.objective;
     let mut energy_problem = problem.clone();
@@ -297,8 +362,13 @@ pub fn plan_with_objective(
         if let Some((h, c, iv)) = &best_at {
             let ctx = HitTime::new(&energy_problem, state, now, *h);
             let score = |x: f64| {
-                plan_at(&energy_problem, &ctx, c, x, uncertainty, accuracy)
-                    .map_or(-1.0, |s| s.probability)
+                let trial = match ranking {
+                    Ranking::Full => plan_at(&energy_problem, &ctx, c, x, uncertainty, accuracy),
+                    Ranking::Fast => plan_scored_by(&energy_problem, &ctx, c, x, |plan| {
+                        linear_score(&energy_problem, plan, uncertainty, accuracy)
+                    }),
+                };
+                trial.map_or(-1.0, |s| s.probability)
             };
             let (lo, hi) = (iv.lo + FEASIBILITY_MARGIN, iv.hi - FEASIBILITY_MARGIN);
             if hi > lo {
