@@ -136,3 +136,83 @@ fn objective_settings_are_validated_by_name() {
     assert_eq!(s.problem.settings.objective, Objective::Probability);
     assert!(ObjectiveKind::parse("fastest").is_err());
 }
+
+/// The fast ranking of the θ̇₁ refinement (`Ranking::Fast`: its golden section on the linear
+/// forecast) picks the full ranking's plan (every trial point with the polygon's angle
+/// quadrature), or one as likely to within the search's tie, on the built-in throws and on
+/// the polygons under the lab's angle uncertainty (σ ≈ 0.12 rad at the hit) with the object's
+/// covariance scaled, each with every hit time free and at fixed hit times (as the loop plans).
+#[test]
+fn fast_ranking_picks_the_full_rankings_plans() {
+    use batting::uncertainty::objective::{
+        plan_with_objective_ranked, Ranking, SEARCH_PROBABILITY_TIE,
+    };
+    let mut cases = Vec::new();
+    for name in BUILTINS {
+        cases.push((name.to_string(), with(name, Objective::Probability)));
+    }
+    for name in ["hexagon", "paper-polygon"] {
+        let hit = planned(&Scenario::builtin(name).unwrap()).hit_time;
+        for (scale, angle_std, dt) in [
+            (1.0, 0.12, None),
+            (0.5, 0.12, Some(0.0)),
+            (2.0, 0.12, Some(-0.01)),
+            (1.0, 0.06, Some(0.01)),
+            (3.0, 0.2, Some(0.0)),
+        ] {
+            let mut s = with(name, Objective::Probability);
+            let u = &mut s.problem.settings.uncertainty;
+            u.object_covariance *= scale * scale;
+            u.object_covariance[(4, 4)] = angle_std * angle_std;
+            s.problem.settings.hit_time = dt.map(|d| hit + d);
+            cases.push((format!("{name} ×{scale} σθ {angle_std} dt {dt:?}"), s));
+        }
+    }
+    let (mut same, mut both) = (0, 0);
+    for (label, s) in &cases {
+        let u = &s.problem.settings.uncertainty;
+        let plan = |ranking| match plan_with_objective_ranked(
+            &s.problem,
+            &s.throw,
+            s.throw_time,
+            u,
+            ranking,
+        ) {
+            PlanOutcome::Planned(p) => Some(*p),
+            PlanOutcome::Infeasible(_) => None,
+        };
+        let (full, fast) = match (plan(Ranking::Full), plan(Ranking::Fast)) {
+            (Some(full), Some(fast)) => (full, fast),
+            (full, fast) => {
+                assert_eq!(full.is_some(), fast.is_some(), "{label}");
+                continue;
+            }
+        };
+        both += 1;
+        let (pf, pq) = (probability(s, &full), probability(s, &fast));
+        assert_valid(label, &fast);
+        assert!(
+            pq >= pf - SEARCH_PROBABILITY_TIE,
+            "{label}: fast {pq} against full {pf}"
+        );
+        if fast == full {
+            same += 1;
+        } else {
+            eprintln!(
+                "{label}: fast θ̇₁ {} P {pq}, full θ̇₁ {} P {pf}",
+                fast.theta_dot[0], full.theta_dot[0]
+            );
+        }
+        // A ball's and an ellipse's forecast has no angle quadrature: both rankings are one.
+        if !name_is_polygon(label) {
+            assert_eq!(fast, full, "{label}");
+        }
+    }
+    eprintln!("{same} of {both} plans identical ({} cases)", cases.len());
+    assert!(both * 2 >= cases.len(), "{both} of {} planned", cases.len());
+    assert!(same * 4 >= both * 3, "{same} of {both}");
+}
+
+fn name_is_polygon(label: &str) -> bool {
+    label.starts_with("hexagon") || label.starts_with("paper-polygon")
+}
