@@ -3045,6 +3045,72 @@ mod tests {
         );
     }
 
+    /// A feasible range's end found by the secant steps ([`RowRefiner::find_end`]) brackets a
+    /// change of feasibility within the tolerance, feasible inside and infeasible outside, and
+    /// agrees with a plain bisection of the same bracket to the tolerance. Every feasible
+    /// sample next to an infeasible one on every row of the built-in scenarios, at every hit
+    /// time of their scans.
+    #[test]
+    fn range_ends_bracket_a_change_of_feasibility() {
+        let mut ends = 0;
+        for b in BUILTINS.iter() {
+            let scenario = Scenario::builtin(b.name).unwrap();
+            let problem = &scenario.problem;
+            let boundary = BoundarySamples::new(problem);
+            let tolerance = problem.settings.refine_tolerance;
+            for h in problem.hit_times(scenario.throw_time) {
+                let ctx = HitTime::new(problem, &scenario.throw, scenario.throw_time, h);
+                let mut rows = SampledRows::default();
+                ctx.sample_rows_into(&boundary, false, &mut rows);
+                for (pi, row) in rows.rows.iter().enumerate() {
+                    let active = row.active();
+                    let refiner = RowRefiner {
+                        ctx: &ctx,
+                        patch: pi,
+                        row: active,
+                        period: None,
+                        tolerance,
+                        deadline: &Deadline::none(),
+                        evaluated: Default::default(),
+                    };
+                    for w in active.windows(2) {
+                        for c in w[0].candidates.iter().filter(|c| c.optimum.is_some()) {
+                            let key = (c.branch, c.root);
+                            let next = w[1].candidates.iter().find(|o| (o.branch, o.root) == key);
+                            if next.is_some_and(|o| o.optimum.is_some()) {
+                                continue;
+                            }
+                            let end = refiner.find_end(key, w[0].s, w[1].s, Some(c.clone()));
+                            let (inside, outside) = (end.inside.0, end.outside);
+                            assert!(ctx.key_slack(pi, inside, key).is_some(), "{}", b.name);
+                            assert!(ctx.key_slack(pi, outside, key).is_none(), "{}", b.name);
+                            assert!((outside - inside).abs() <= tolerance, "{}", b.name);
+                            assert!(end.candidate.is_some_and(|c| c.optimum.is_some()));
+                            // Plain bisection of the sample bracket.
+                            let (mut lo, mut hi) = (w[0].s, w[1].s);
+                            while (hi - lo).abs() > 0.1 * tolerance {
+                                let mid = 0.5 * (lo + hi);
+                                if ctx.key_slack(pi, mid, key).is_some() {
+                                    lo = mid;
+                                } else {
+                                    hi = mid;
+                                }
+                            }
+                            assert!(
+                                (lo - inside).abs() <= 2.0 * tolerance,
+                                "{}: bisection {lo} vs {inside}",
+                                b.name
+                            );
+                            ends += 1;
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("{ends} ends checked");
+        assert!(ends >= 10, "{ends} ends checked");
+    }
+
     /// The scan's out-of-time test never settles a pose that IK and the displacement prefilter
     /// would not stop at the swing time: wherever `scan_pose` gives `None`, IK finds a pose in
     /// the joint ranges and `displacement_possible_from` rejects it; elsewhere it gives IK's
