@@ -107,6 +107,17 @@ fn assert_same_plan(served: &Value, trial_plan: &Value) {
     }
 }
 
+/// `serve`'s belief for the ping-pong trials of policy `paper` that these tests replay (the
+/// default policy is `replan`).
+const PINGPONG_PAPER: [&str; 6] = [
+    "--object",
+    "pingpong",
+    "--policy",
+    "paper",
+    "--deadline",
+    "none",
+];
+
 /// A trial with a plan under `policy` (the first of indices 0..10).
 fn planned_trial(object: &str, policy: &str) -> (String, Value) {
     (0..10)
@@ -140,17 +151,7 @@ fn serve_replays_the_trials_plan_to_1e_12() {
 #[test]
 fn the_joint_reference_runs_at_500_hz_to_the_planned_hit() {
     let (obs, _) = planned_trial("pingpong", "paper");
-    let lines = serve(
-        &obs,
-        &[
-            "--object",
-            "pingpong",
-            "--policy",
-            "paper",
-            "--deadline",
-            "none",
-        ],
-    );
+    let lines = serve(&obs, &PINGPONG_PAPER);
     let plan = last_plan(&lines).unwrap();
     let cmds = of_type(&lines, "command");
     let t: Vec<f64> = cmds.iter().map(|c| c["t"].as_f64().unwrap()).collect();
@@ -320,15 +321,7 @@ fn malformed(kind: usize, t: f64, last_frame: f64) -> String {
 fn a_hundred_thousand_lines_with_ten_percent_faults_are_all_answered_and_plan_the_same() {
     let (obs, _) = planned_trial("pingpong", "paper");
     let obs_lines: Vec<&str> = obs.lines().collect();
-    let paper = [
-        "--object",
-        "pingpong",
-        "--policy",
-        "paper",
-        "--deadline",
-        "none",
-    ];
-    let clean = serve(&obs, &paper);
+    let clean = serve(&obs, &PINGPONG_PAPER);
     // The same plan, wherever its frame sits in the stream.
     let without_line = |p: &Value| {
         let mut p = p.clone();

@@ -151,12 +151,11 @@ fn main() {
             _ => None,
         };
         let mut samples = Vec::new();
-        for _ in 0..DRAWS {
-            let zv =
-                nalgebra::SVector::<f64, SOURCES>::from_fn(|_, _| StandardNormal.sample(&mut rng));
-            let y = l * zv;
-            let y: [f64; SOURCES] = std::array::from_fn(|k| y[k]);
+        // The model at draw `y`: the vertex the polygon turned by the angle error presents to
+        // the bat (the least along the planned normal), and whether it is another vertex.
+        let turned_model = |y: &[f64; SOURCES]| {
             let mut m = model.clone();
+            let mut other = false;
             if !vertices.is_empty() {
                 let turn = batting::math::rotation(p.object_at_impact.angle + y[4]);
                 if let Some(v) = vertices.iter().min_by(|a, b| {
@@ -164,19 +163,29 @@ fn main() {
                     h(a).total_cmp(&h(b))
                 }) {
                     m.contact = batting::uncertainty::forward::BodyContact::Fixed(*v);
-                    if planned_vertex.is_some_and(|pv| (pv - v).norm() > 1e-9) {
-                        switched += 1;
-                    }
+                    other = planned_vertex.is_some_and(|pv| (pv - v).norm() > 1e-9);
                 }
             }
-            let arm = &exp.problem.arm;
-            let good = |l: Option<batting::uncertainty::forward::Landing<f64>>| {
-                l.is_some_and(|l| {
-                    l.bat_distance > arm.l2
-                        && l.bat_distance <= arm.l2 + arm.lb
-                        && l.miss.x.hypot(l.miss.y) < used.success_radius
-                })
-            };
+            (m, other)
+        };
+        let arm = &exp.problem.arm;
+        // A success: the contact on the bat and the closest approach within the radius.
+        let good = |l: Option<batting::uncertainty::forward::Landing<f64>>| {
+            l.is_some_and(|l| {
+                l.bat_distance > arm.l2
+                    && l.bat_distance <= arm.l2 + arm.lb
+                    && l.miss.x.hypot(l.miss.y) < used.success_radius
+            })
+        };
+        for _ in 0..DRAWS {
+            let zv =
+                nalgebra::SVector::<f64, SOURCES>::from_fn(|_, _| StandardNormal.sample(&mut rng));
+            let y = l * zv;
+            let y: [f64; SOURCES] = std::array::from_fn(|k| y[k]);
+            let (m, other) = turned_model(&y);
+            if other {
+                switched += 1;
+            }
             let was_switched = match (&m.contact, planned_vertex) {
                 (batting::uncertainty::forward::BodyContact::Fixed(v), Some(pv)) => {
                     (pv - v).norm() > 1e-9
@@ -209,27 +218,7 @@ fn main() {
         let conditional = if std::env::var_os("FT_CONDITIONAL").is_some()
             && exec.success_probability.unwrap_or(0.0) < max_p
         {
-            let good = |l: Option<batting::uncertainty::forward::Landing<f64>>| {
-                let arm = &exp.problem.arm;
-                l.is_some_and(|l| {
-                    l.bat_distance > arm.l2
-                        && l.bat_distance <= arm.l2 + arm.lb
-                        && l.miss.x.hypot(l.miss.y) < used.success_radius
-                })
-            };
-            let turned = |y: &[f64; SOURCES]| {
-                let mut m = model.clone();
-                if !vertices.is_empty() {
-                    let turn = batting::math::rotation(p.object_at_impact.angle + y[4]);
-                    if let Some(v) = vertices.iter().min_by(|a, b| {
-                        let h = |v: &batting::math::Vec2| p.contact_normal.dot(&(turn * v));
-                        h(a).total_cmp(&h(b))
-                    }) {
-                        m.contact = batting::uncertainty::forward::BodyContact::Fixed(*v);
-                    }
-                }
-                good(m.landing(y))
-            };
+            let turned = |y: &[f64; SOURCES]| good(turned_model(y).0.landing(y));
             let leave_one_out = std::env::var("FT_CONDITIONAL").is_ok_and(|v| v == "loo");
             conditional_success(&sigma, &x, index, &turned, leave_one_out)
         } else {
