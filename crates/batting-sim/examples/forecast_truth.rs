@@ -171,11 +171,7 @@ fn main() {
         let arm = &exp.problem.arm;
         // A success: the contact on the bat and the closest approach within the radius.
         let good = |l: Option<batting::uncertainty::forward::Landing<f64>>| {
-            l.is_some_and(|l| {
-                l.bat_distance > arm.l2
-                    && l.bat_distance <= arm.l2 + arm.lb
-                    && l.miss.x.hypot(l.miss.y) < used.success_radius
-            })
+            l.is_some_and(|l| l.succeeds(arm, used.success_radius))
         };
         for _ in 0..DRAWS {
             let zv =

@@ -247,6 +247,13 @@ impl ArmParams {
         unit(theta[0]) * self.l1
     }
 
+    /// Whether a contact at distance `a` (m) from J₂ along link 2 lies on the bat,
+    /// `l₂ < a ≤ l₂ + l_b` (18).
+    #[inline]
+    pub fn on_bat(&self, a: f64) -> bool {
+        a > self.l2 && a <= self.l2 + self.lb
+    }
+
     /// The point at distance `a` from J₂ along link 2 (m).
     pub fn link2_point(&self, theta: [f64; 2], a: f64) -> Vec2 {
         let (l1_hat, l2_hat) = self.link_directions(theta);
@@ -402,7 +409,7 @@ impl ArmParams {
         let l2_hat = perp(n) * (-face.sign()); // (16) with the face's orientation
         let joint2 = l1_hat * self.l1;
         let a = l2_hat.dot(&(p - joint2)); // (18)
-        if !(a > self.l2 && a <= self.l2 + self.lb) {
+        if !self.on_bat(a) {
             return Err(IkFailure::OffBat);
         }
         Ok(PoseDirections {

@@ -150,8 +150,7 @@ fn success_probability_matches_a_monte_carlo_of_the_nonlinear_model() {
                 continue;
             };
             misses.push([l.miss.x, l.miss.y]);
-            let on_bat = l.bat_distance > arm.l2 && l.bat_distance <= arm.l2 + arm.lb;
-            if on_bat && l.miss.x.hypot(l.miss.y) < u.success_radius {
+            if l.succeeds(arm, u.success_radius) {
                 hits += 1;
             }
         }
@@ -289,8 +288,7 @@ fn a_polygons_angle_is_integrated_where_its_landing_is_not_linear() {
         let Some(l) = m.landing(&x) else {
             continue;
         };
-        let on_bat = l.bat_distance > arm.l2 && l.bat_distance <= arm.l2 + arm.lb;
-        if on_bat && l.miss.x.hypot(l.miss.y) < u.success_radius {
+        if l.succeeds(arm, u.success_radius) {
             hits += 1;
         }
     }

@@ -165,6 +165,14 @@ pub struct Landing<D> {
     pub flight_time: D,
 }
 
+impl Landing<f64> {
+    /// The issue-9 success: the contact on the bat (18) and the closest approach within
+    /// `success_radius` (m) of the target; the event a Monte Carlo of the forward model counts.
+    pub fn succeeds(&self, arm: &ArmParams, success_radius: f64) -> bool {
+        arm.on_bat(self.bat_distance) && self.miss.x.hypot(self.miss.y) < success_radius
+    }
+}
+
 /// Iterations of a root solve at most; the slope is exact to ~1e-8, so the value converges
 /// quadratically-like in 3-5 and the dual part in 1-2 more.
 const MAX_ROOT_ITERATIONS: usize = 40;
