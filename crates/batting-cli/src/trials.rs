@@ -446,6 +446,27 @@ impl TraceFile {
     }
 }
 
+/// `batting trials --json` with several runs (policy × objective) on the same throws.
+#[derive(serde::Serialize)]
+struct ComparedRuns<'a> {
+    /// Each run's summary, as a single run's `--json`.
+    policies: Vec<serde_json::Value>,
+    /// Throws per run.
+    trials: u64,
+    /// The master seed.
+    seed: u64,
+    /// The scenario's name.
+    scenario: &'a str,
+    /// The lab world's components that are on.
+    world: Vec<&'static str>,
+    /// The aim setting's name.
+    aim: &'static str,
+    /// Throws every run planned.
+    common_planned: usize,
+    /// Paired differences of success between the runs.
+    paired: Vec<batting_sim::compare::PairedDifference>,
+}
+
 /// What `batting trials` reports on: every run (policy × objective) on the same throws.
 struct FinishedRuns {
     exps: Vec<Experiment>,
@@ -483,16 +504,17 @@ impl FinishedRuns {
             per.remove(0)
         } else {
             let exp = &self.exps[0];
-            serde_json::json!({
-                "policies": per,
-                "trials": args.n,
-                "seed": args.seed,
-                "scenario": exp.scenario,
-                "world": exp.settings.lab_world.names(),
-                "aim": exp.settings.aim.name(),
-                "common_planned": self.common.iter().filter(|c| **c).count(),
-                "paired": comparisons(&self.labels, &self.runs, &self.common),
+            serde_json::to_value(ComparedRuns {
+                policies: per,
+                trials: args.n,
+                seed: args.seed,
+                scenario: &exp.scenario,
+                world: exp.settings.lab_world.names(),
+                aim: exp.settings.aim.name(),
+                common_planned: self.common.iter().filter(|c| **c).count(),
+                paired: comparisons(&self.labels, &self.runs, &self.common),
             })
+            .unwrap_or_default()
         };
         format!("{}\n", serde_json::to_string_pretty(&j).unwrap_or_default())
     }
