@@ -38,6 +38,9 @@ pub const NODES: [(f64, f64); 9] = [
     (4.512745863399783, 2.2345844007746607e-05),
 ];
 
+/// Outputs `(m_x, m_y, a)` at a perturbation and their Jacobian there ([`linearise_at`]).
+pub type Linearisation = (SVector<f64, 3>, SMatrix<f64, 3, SOURCES>);
+
 /// Index of the object's angle among the sources.
 const ANGLE: usize = 4;
 
@@ -70,10 +73,14 @@ fn support_vertex(vertices: &[Vec2], plan: &Plan, delta: f64) -> Option<Vec2> {
 /// The forecast over the object's angle for a plan whose contact is fixed in the body (a
 /// polygon's), with the sources' covariance `sigma`. `None` when the contact follows the
 /// bat's normal (an ellipse: its landing is smooth in the angle), or the angle is certain.
+/// `at_zero` is [`linearise`](super::linearise)`(model)`, the caller's linearisation at no
+/// perturbation: the node `z = 0` is that same linearisation (the planned vertex, `x0 = 0`), so
+/// it is not flown again.
 pub fn integrate_angle(
     problem: &Problem,
     plan: &Plan,
     model: &ForwardModel,
+    at_zero: &Linearisation,
     sigma: &SMatrix<f64, SOURCES, SOURCES>,
     radius: f64,
     accuracy: Accuracy,
@@ -94,7 +101,11 @@ pub fn integrate_angle(
         if z != 0.0 {
             at.contact = BodyContact::Fixed(support_vertex(&corners, plan, delta)?);
         }
-        let Some((mean, jac)) = linearise_at(&at, &x0) else {
+        let Some((mean, jac)) = (if z == 0.0 {
+            Some(*at_zero)
+        } else {
+            linearise_at(&at, &x0)
+        }) else {
             continue; // no impact at this angle: the node neither hits nor succeeds
         };
         let cov3 = jac * conditional * jac.transpose();

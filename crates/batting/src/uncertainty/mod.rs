@@ -561,14 +561,15 @@ pub fn forecast_with(
     accuracy: Accuracy,
 ) -> Option<Forecast> {
     let model = forward_model(problem, plan, &uncertainty.belief);
-    let (mean, jac) = linearise(&model)?;
+    let at_zero = linearise(&model)?;
+    let (mean, jac) = at_zero;
     let sigma = uncertainty.source_covariance();
     let cov3 = jac * sigma * jac.transpose();
     let cov3 = (cov3 + cov3.transpose()) * 0.5;
     let r = uncertainty.success_radius;
     let (a_mean, a_std) = (mean[2], cov3[(2, 2)].max(0.0).sqrt());
     let (success_probability, hit_probability, landing_covariance) =
-        match angle::integrate_angle(problem, plan, &model, &sigma, r, accuracy) {
+        match angle::integrate_angle(problem, plan, &model, &at_zero, &sigma, r, accuracy) {
             Some(mix) => (
                 mix.success_probability,
                 mix.hit_probability,
