@@ -493,7 +493,206 @@ impl RigidBodyTerms {
     }
 }
 
-/// Integrate the true arm under the controller (the `Dynamics` mode).
+/// The computed-torque controller of the `Dynamics` mode (module doc): PD feedback on the
+/// reference through the model arm's rigid-body terms, plus the settled holding bias `b`,
+/// clamped to the torque limits.
+struct ComputedTorque<'a> {
+    /// The commanded reference.
+    command: &'a Command,
+    /// The model arm's rigid-body terms (the hatted `M̂`, `Ĉ`, `Ĝ`).
+    model: RigidBodyTerms,
+    /// Proportional gains `K_p = ω_n²` (1/s²).
+    kp: [f64; 2],
+    /// Derivative gains `K_d = 2ω_n` (1/s).
+    kd: [f64; 2],
+    /// Torque limits per joint (N·m).
+    limits: [f64; 2],
+    /// Settled holding torque at θ⁰: the true gravity torque minus the model's (N·m).
+    bias: [f64; 2],
+}
+
+impl<'a> ComputedTorque<'a> {
+    /// The controller of `model` tracking `command`, with the bias that holds `truth` at θ⁰.
+    fn new(
+        model: &ArmParams,
+        truth: &ArmParams,
+        gravity: f64,
+        command: &'a Command,
+        settings: &TrackingSettings,
+    ) -> Self {
+        let g_true0 = truth.gravity_torque(command.initial, gravity);
+        let g_model0 = model.gravity_torque(command.initial, gravity);
+        ComputedTorque {
+            command,
+            model: RigidBodyTerms::new(model, gravity),
+            kp: [
+                settings.bandwidth[0] * settings.bandwidth[0],
+                settings.bandwidth[1] * settings.bandwidth[1],
+            ],
+            kd: [2.0 * settings.bandwidth[0], 2.0 * settings.bandwidth[1]],
+            limits: settings.torque_limits,
+            bias: [g_true0[0] - g_model0[0], g_true0[1] - g_model0[1]],
+        }
+    }
+
+    /// The clamped torque (N·m) at time `t` (s) in state `q` (rad), `w` (rad/s), and whether
+    /// the clamp changed it.
+    fn torque(&self, t: f64, q: [f64; 2], w: [f64; 2], trig: &JointTrig) -> ([f64; 2], bool) {
+        let (kp, kd) = (self.kp, self.kd);
+        let (qr, wr, ar) = self.command.reference(t);
+        let a_cmd = v([
+            ar[0] + kd[0] * (wr[0] - w[0]) + kp[0] * (qr[0] - q[0]),
+            ar[1] + kd[1] * (wr[1] - w[1]) + kp[1] * (qr[1] - q[1]),
+        ]);
+        let tau = self.model.mass_matrix(trig) * a_cmd
+            + v(self.model.coriolis_torque(trig, w))
+            + v(self.model.gravity_torque(trig))
+            + v(self.bias);
+        let limits = self.limits;
+        let clamped = [
+            tau.x.clamp(-limits[0], limits[0]),
+            tau.y.clamp(-limits[1], limits[1]),
+        ];
+        (clamped, clamped[0] != tau.x || clamped[1] != tau.y)
+    }
+}
+
+/// The closed loop of the `Dynamics` mode: the true arm driven by the controller, integrated
+/// by RK4 split at the reference's acceleration switches.
+struct ClosedLoop<'a> {
+    /// The controller (what the robot computes).
+    controller: ComputedTorque<'a>,
+    /// The true arm's rigid-body terms (what the joints obey).
+    truth: RigidBodyTerms,
+    /// Where the reference's acceleration jumps (s), ascending.
+    switches: Vec<f64>,
+}
+
+/// `q + d s`, componentwise.
+fn axpy(q: [f64; 2], d: [f64; 2], s: f64) -> [f64; 2] {
+    [q[0] + d[0] * s, q[1] + d[1] * s]
+}
+
+impl ClosedLoop<'_> {
+    /// The true arm's joint accelerations (rad/s²) under torque `tau` (N·m):
+    /// `θ̈ = M(θ)⁻¹ (τ − C(θ, θ̇)θ̇ − G(θ))`, zero where `M` is singular.
+    fn acceleration(&self, w: [f64; 2], tau: [f64; 2], trig: &JointTrig) -> [f64; 2] {
+        let m: Matrix2<f64> = self.truth.mass_matrix(trig);
+        let rhs =
+            v(tau) - v(self.truth.coriolis_torque(trig, w)) - v(self.truth.gravity_torque(trig));
+        let a = m
+            .try_inverse()
+            .map(|mi| mi * rhs)
+            .unwrap_or_else(Vector2::zeros);
+        [a.x, a.y]
+    }
+
+    /// The state's derivative `(θ̇, θ̈)` at time `t` (s) with the controller evaluated there
+    /// (continuous control), `trig` being `q`'s.
+    fn derivative_with(
+        &self,
+        t: f64,
+        q: [f64; 2],
+        w: [f64; 2],
+        trig: &JointTrig,
+    ) -> ([f64; 2], [f64; 2]) {
+        let (tau, _) = self.controller.torque(t, q, w, trig);
+        (w, self.acceleration(w, tau, trig))
+    }
+
+    /// [`ClosedLoop::derivative_with`] with `q`'s own trigonometry.
+    fn derivative(&self, t: f64, q: [f64; 2], w: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+        self.derivative_with(t, q, w, &JointTrig::new(q))
+    }
+
+    /// One classical RK4 step of length `h` (s) from time `t` on `(q, w)`, `trig` being `q`'s.
+    /// The end stages are evaluated a hair inside the sub-step, so that at a switch each side
+    /// sees its own phase of the reference (swing_state is right-continuous only in the
+    /// coasting phase); a shift of 10⁻⁹ of a step changes nothing else measurably.
+    fn rk4(&self, t: f64, q: &mut [f64; 2], w: &mut [f64; 2], h: f64, trig: &JointTrig) {
+        let inside = h * 1e-9;
+        let (k1q, k1w) = self.derivative_with(t + inside, *q, *w, trig);
+        let (k2q, k2w) =
+            self.derivative(t + h / 2.0, axpy(*q, k1q, h / 2.0), axpy(*w, k1w, h / 2.0));
+        let (k3q, k3w) =
+            self.derivative(t + h / 2.0, axpy(*q, k2q, h / 2.0), axpy(*w, k2w, h / 2.0));
+        let (k4q, k4w) = self.derivative(t + h - inside, axpy(*q, k3q, h), axpy(*w, k3w, h));
+        for j in 0..2 {
+            q[j] += h / 6.0 * (k1q[j] + 2.0 * k2q[j] + 2.0 * k3q[j] + k4q[j]);
+            w[j] += h / 6.0 * (k1w[j] + 2.0 * k2w[j] + 2.0 * k3w[j] + k4w[j]);
+        }
+    }
+
+    /// Advance `(q, w)` from `t` to `t_next` (s): one RK4 sub-step between consecutive
+    /// acceleration switches inside the step, so that each integrates a smooth right-hand
+    /// side. `trig0` is `q`'s trigonometry at `t` (the sample's, shared with the first stage).
+    fn advance(&self, t: f64, t_next: f64, q: &mut [f64; 2], w: &mut [f64; 2], trig0: JointTrig) {
+        // `switches` is sorted once, so the cuts inside this step come in order without a
+        // per-step allocation.
+        let cuts = self
+            .switches
+            .iter()
+            .copied()
+            .filter(|&c| c > t && c < t_next);
+        let mut t0 = t;
+        let mut first = Some(trig0);
+        for c in cuts.chain(std::iter::once(t_next)) {
+            let trig = first.take().unwrap_or_else(|| JointTrig::new(*q));
+            self.rk4(t0, q, w, c - t0, &trig);
+            t0 = c;
+        }
+    }
+}
+
+/// The sampled time series of the `Dynamics` mode, one entry per step from the start.
+struct DynamicsSamples {
+    /// Joint angles (rad).
+    theta: Vec<[f64; 2]>,
+    /// Joint velocities (rad/s).
+    theta_dot: Vec<[f64; 2]>,
+    /// Applied (clamped) torques (N·m).
+    torque: Vec<[f64; 2]>,
+    /// How many samples' torque was clamped.
+    saturated_steps: usize,
+}
+
+impl DynamicsSamples {
+    /// Room for `n` samples.
+    fn with_capacity(n: usize) -> Self {
+        DynamicsSamples {
+            theta: Vec::with_capacity(n),
+            theta_dot: Vec::with_capacity(n),
+            torque: Vec::with_capacity(n),
+            saturated_steps: 0,
+        }
+    }
+
+    /// Record the state `(q, w)` and the torque `tau` applied there (`saturated`: clamped).
+    fn push(&mut self, q: [f64; 2], w: [f64; 2], tau: [f64; 2], saturated: bool) {
+        self.theta.push(q);
+        self.theta_dot.push(w);
+        self.torque.push(tau);
+        if saturated {
+            self.saturated_steps += 1;
+        }
+    }
+
+    /// The motion of these samples, `step` (s) apart, of an arm with `model_errors`.
+    fn into_motion(self, step: f64, model_errors: [f64; 9]) -> MotionKind {
+        MotionKind::Sampled {
+            step,
+            theta: self.theta,
+            theta_dot: self.theta_dot,
+            torque: self.torque,
+            saturated_steps: self.saturated_steps,
+            model_errors,
+        }
+    }
+}
+
+/// Integrate the true arm under the controller (the `Dynamics` mode): from rest at θ⁰ at the
+/// command's start, one sample per [`TrackingSettings::step`] until `end` (s), the true arm
+/// being `model` with its mass properties scaled by `1 + model_errors[i]`.
 pub fn simulate_dynamics(
     model: &ArmParams,
     gravity: f64,
@@ -504,114 +703,31 @@ pub fn simulate_dynamics(
 ) -> MotionKind {
     let truth = perturbed_arm(model, &model_errors);
     let h = settings.step;
-    let kp = [
-        settings.bandwidth[0] * settings.bandwidth[0],
-        settings.bandwidth[1] * settings.bandwidth[1],
-    ];
-    let kd = [2.0 * settings.bandwidth[0], 2.0 * settings.bandwidth[1]];
-    let limits = settings.torque_limits;
-    // Settled holding torque at θ⁰: the true gravity torque minus the model's.
-    let g_true0 = truth.gravity_torque(command.initial, gravity);
-    let g_model0 = model.gravity_torque(command.initial, gravity);
-    let bias = [g_true0[0] - g_model0[0], g_true0[1] - g_model0[1]];
-    let (model_terms, truth_terms) = (
-        RigidBodyTerms::new(model, gravity),
-        RigidBodyTerms::new(&truth, gravity),
-    );
-    let control = |t: f64, q: [f64; 2], w: [f64; 2], trig: &JointTrig| -> ([f64; 2], bool) {
-        let (qr, wr, ar) = command.reference(t);
-        let a_cmd = v([
-            ar[0] + kd[0] * (wr[0] - w[0]) + kp[0] * (qr[0] - q[0]),
-            ar[1] + kd[1] * (wr[1] - w[1]) + kp[1] * (qr[1] - q[1]),
-        ]);
-        let tau = model_terms.mass_matrix(trig) * a_cmd
-            + v(model_terms.coriolis_torque(trig, w))
-            + v(model_terms.gravity_torque(trig))
-            + v(bias);
-        let clamped = [
-            tau.x.clamp(-limits[0], limits[0]),
-            tau.y.clamp(-limits[1], limits[1]),
-        ];
-        (clamped, clamped[0] != tau.x || clamped[1] != tau.y)
-    };
-    let accel = |w: [f64; 2], tau: [f64; 2], trig: &JointTrig| -> [f64; 2] {
-        let m: Matrix2<f64> = truth_terms.mass_matrix(trig);
-        let rhs =
-            v(tau) - v(truth_terms.coriolis_torque(trig, w)) - v(truth_terms.gravity_torque(trig));
-        let a = m
-            .try_inverse()
-            .map(|mi| mi * rhs)
-            .unwrap_or_else(Vector2::zeros);
-        [a.x, a.y]
-    };
-    let steps = (((end - command.start) / h).ceil().max(1.0) as usize).min(1_000_000);
-    let mut theta = Vec::with_capacity(steps + 1);
-    let mut theta_dot = Vec::with_capacity(steps + 1);
-    let mut torque = Vec::with_capacity(steps + 1);
-    let mut q = command.initial;
-    let mut w = [0.0; 2];
-    let mut saturated_steps = 0;
-    let mut t = command.start;
-    // Where the reference's acceleration jumps.
     let mut switches = command.switches();
     switches.sort_by(|a, b| a.total_cmp(b));
+    let closed = ClosedLoop {
+        controller: ComputedTorque::new(model, &truth, gravity, command, settings),
+        truth: RigidBodyTerms::new(&truth, gravity),
+        switches,
+    };
+    let steps = (((end - command.start) / h).ceil().max(1.0) as usize).min(1_000_000);
+    let mut samples = DynamicsSamples::with_capacity(steps + 1);
+    let mut q = command.initial;
+    let mut w = [0.0; 2];
+    let mut t = command.start;
     for k in 0..=steps {
         // The sample's trigonometry is also the first RK4 stage's (the same state).
         let trig0 = JointTrig::new(q);
-        let (tau0, sat) = control(t, q, w, &trig0);
-        theta.push(q);
-        theta_dot.push(w);
-        torque.push(tau0);
-        if sat {
-            saturated_steps += 1;
-        }
+        let (tau0, saturated) = closed.controller.torque(t, q, w, &trig0);
+        samples.push(q, w, tau0, saturated);
         if k == steps {
             break;
         }
-        // RK4 on (θ, θ̇) with the controller evaluated at every stage (continuous control).
-        // A step that contains an acceleration switch of the reference is split there, so that
-        // each RK4 sub-step integrates a smooth right-hand side.
-        let f_with = |t: f64, q: [f64; 2], w: [f64; 2], trig: &JointTrig| {
-            let (tau, _) = control(t, q, w, trig);
-            (w, accel(w, tau, trig))
-        };
-        let f = |t: f64, q: [f64; 2], w: [f64; 2]| f_with(t, q, w, &JointTrig::new(q));
-        let axpy = |q: [f64; 2], d: [f64; 2], s: f64| [q[0] + d[0] * s, q[1] + d[1] * s];
-        // The end stages are evaluated a hair inside the sub-step, so that at a switch each
-        // side sees its own phase of the reference (swing_state is right-continuous only in
-        // the coasting phase); a shift of 10⁻⁹ of a step changes nothing else measurably.
-        let rk4 = |t: f64, q: &mut [f64; 2], w: &mut [f64; 2], h: f64, trig: &JointTrig| {
-            let inside = h * 1e-9;
-            let (k1q, k1w) = f_with(t + inside, *q, *w, trig);
-            let (k2q, k2w) = f(t + h / 2.0, axpy(*q, k1q, h / 2.0), axpy(*w, k1w, h / 2.0));
-            let (k3q, k3w) = f(t + h / 2.0, axpy(*q, k2q, h / 2.0), axpy(*w, k2w, h / 2.0));
-            let (k4q, k4w) = f(t + h - inside, axpy(*q, k3q, h), axpy(*w, k3w, h));
-            for j in 0..2 {
-                q[j] += h / 6.0 * (k1q[j] + 2.0 * k2q[j] + 2.0 * k3q[j] + k4q[j]);
-                w[j] += h / 6.0 * (k1w[j] + 2.0 * k2w[j] + 2.0 * k3w[j] + k4w[j]);
-            }
-        };
         let t_next = command.start + (k + 1) as f64 * h;
-        // `switches` is sorted once above, so the cuts inside this step come in order without
-        // a per-step allocation.
-        let cuts = switches.iter().copied().filter(|&c| c > t && c < t_next);
-        let mut t0 = t;
-        let mut first = Some(trig0);
-        for c in cuts.chain(std::iter::once(t_next)) {
-            let trig = first.take().unwrap_or_else(|| JointTrig::new(q));
-            rk4(t0, &mut q, &mut w, c - t0, &trig);
-            t0 = c;
-        }
-        t = command.start + (k + 1) as f64 * h;
+        closed.advance(t, t_next, &mut q, &mut w, trig0);
+        t = t_next;
     }
-    MotionKind::Sampled {
-        step: h,
-        theta,
-        theta_dot,
-        torque,
-        saturated_steps,
-        model_errors,
-    }
+    samples.into_motion(h, model_errors)
 }
 
 #[cfg(test)]

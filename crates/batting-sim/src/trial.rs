@@ -61,7 +61,7 @@ use batting::arm::ArmParams;
 use batting::camera::{Camera, Measurement};
 use batting::error::BattingError;
 use batting::flight::{Aerodynamics, ObjectState, QuadraticDrag};
-use batting::impact::{arm_impact, ImpactModel, ImpactObject};
+use batting::impact::{arm_impact, ImpactModel, ImpactObject, ImpactOutcome};
 use batting::math::{perp, Vec2};
 use batting::motion::SwingSegment;
 use batting::planner::{Plan, Problem};
@@ -701,23 +701,8 @@ pub fn plan(
     frames: &[SensedFrame],
     detail: bool,
 ) -> PlanStage {
-    let mut stage = PlanStage {
-        executed: None,
-        attempts: 0,
-        plans_made: 0,
-        no_plan_reason: None,
-        frames_used: 0,
-        estimates: Vec::new(),
-        plans: Vec::new(),
-        plan_wall_us: Vec::new(),
-    };
-    // Only the executed plan's success probability and the final reason are reported unless
-    // every attempt is.
-    let (forecasting, reasons) = if detail {
-        (Forecasting::EveryPlan, Reasons::EveryAttempt)
-    } else {
-        (Forecasting::ExecutedPlan, Reasons::Final)
-    };
+    let mut stage = PlanStage::empty();
+    let (forecasting, reasons) = reporting(detail);
     let mut robot = match exp.robot_loop_reporting(world, forecasting, reasons) {
         Ok(r) => r,
         Err(e) => {
@@ -725,26 +710,80 @@ pub fn plan(
             return stage;
         }
     };
-    let record = |stage: &mut PlanStage, step: FrameStep| {
+    if exp.settings.policy.perfect_sensing() {
+        stage.feed_true_states(exp, flight, &mut robot, detail);
+    } else {
+        stage.feed_frames(exp, frames, &mut robot, detail);
+    }
+    stage.finish(robot);
+    stage
+}
+
+/// What the robot loop reports: only the executed plan's success probability and the final
+/// reason unless `detail` asks for every attempt's.
+fn reporting(detail: bool) -> (Forecasting, Reasons) {
+    if detail {
+        (Forecasting::EveryPlan, Reasons::EveryAttempt)
+    } else {
+        (Forecasting::ExecutedPlan, Reasons::Final)
+    }
+}
+
+impl PlanStage {
+    /// Nothing planned yet.
+    fn empty() -> PlanStage {
+        PlanStage {
+            executed: None,
+            attempts: 0,
+            plans_made: 0,
+            no_plan_reason: None,
+            frames_used: 0,
+            estimates: Vec::new(),
+            plans: Vec::new(),
+            plan_wall_us: Vec::new(),
+        }
+    }
+
+    /// Keep what one frame's step of the loop produced: its attempt's wall time always, the
+    /// attempt and the estimate with `detail` only.
+    fn record(&mut self, step: FrameStep, detail: bool) {
         if let Some(a) = step.attempt {
-            stage.plan_wall_us.push(a.wall_us);
+            self.plan_wall_us.push(a.wall_us);
             if detail {
-                stage.plans.push(a);
+                self.plans.push(a);
             }
         }
         if let (true, Some(e)) = (detail, step.estimate) {
-            stage.estimates.push(e);
+            self.estimates.push(e);
         }
-    };
-    if exp.settings.policy.perfect_sensing() {
+    }
+
+    /// Perfect sensing: hand the loop the true state at every frame instant until it settles.
+    fn feed_true_states(
+        &mut self,
+        exp: &Experiment,
+        flight: &Flight,
+        robot: &mut RobotLoop,
+        detail: bool,
+    ) {
         for now in exp.camera.frame_times(0.0, flight.end_time()) {
             if robot.settled(now) {
                 break;
             }
             let step = robot.push_state(now, &flight.state_at(now));
-            record(&mut stage, step);
+            self.record(step, detail);
         }
-    } else {
+    }
+
+    /// Camera sensing: hand the loop the frames in order until it settles (without `detail`)
+    /// or the plan's contact window has passed; lost frames count as used.
+    fn feed_frames(
+        &mut self,
+        exp: &Experiment,
+        frames: &[SensedFrame],
+        robot: &mut RobotLoop,
+        detail: bool,
+    ) {
         let follow = exp.settings.follow_through;
         for f in frames {
             // Nothing after the swing's contact window matters.
@@ -754,31 +793,34 @@ pub fn plan(
             {
                 break;
             }
-            stage.frames_used += 1;
+            self.frames_used += 1;
             let Some(m) = f.measurement else { continue };
             let step = robot.push_frame(&m);
-            record(&mut stage, step);
+            self.record(step, detail);
             if !detail && robot.settled(m.available_at) {
                 break;
             }
         }
     }
-    stage.attempts = robot.attempts();
-    stage.plans_made = robot.plans_made();
-    stage.no_plan_reason = robot.no_plan_reason();
-    stage.executed = robot.into_plan();
-    if let Some(e) = &stage.executed {
-        // The executed plan: the last adopted one, made at `made_at`.
-        if let Some(a) = stage
-            .plans
-            .iter_mut()
-            .rev()
-            .find(|a| a.adopted && a.made_at == e.made_at)
-        {
-            a.executed = true;
+
+    /// Take the loop's counts, reason and plan, and mark the executed plan's attempt.
+    fn finish(&mut self, robot: RobotLoop) {
+        self.attempts = robot.attempts();
+        self.plans_made = robot.plans_made();
+        self.no_plan_reason = robot.no_plan_reason();
+        self.executed = robot.into_plan();
+        if let Some(e) = &self.executed {
+            // The executed plan: the last adopted one, made at `made_at`.
+            if let Some(a) = self
+                .plans
+                .iter_mut()
+                .rev()
+                .find(|a| a.adopted && a.made_at == e.made_at)
+            {
+                a.executed = true;
+            }
         }
     }
-    stage
 }
 
 /// The trace's record of the executed plan: what it predicted and what was true.
@@ -911,105 +953,189 @@ pub fn strike(
     exec: &ExecuteStage,
     plan: &Plan,
 ) -> Option<StrikeStage> {
-    let truth = &world.truth;
-    let arm = &world.arm;
-    let motion = &exec.motion;
-    let c = find_contact(exp, world, flight, motion, exec.window_end)?;
-    let (q, theta_dot) = motion.state_at(c.time);
-    let theta = world.bat_angles(q);
-    let before = flight.state_at(c.time);
-    let object = ImpactObject {
-        mass: truth.mass,
-        inertia: truth.inertia,
-        position: before.position,
-        velocity: before.velocity,
-        angular_velocity: before.angular_velocity,
-    };
-    // A line contact (a polygon edge flush on the bat) acts as one point contact at the
-    // resultant of its two end impulses.
-    let impact_point = match c.flush {
-        Some(ends) => line_contact_point(
-            arm,
-            theta,
-            theta_dot,
-            &object,
-            ends,
-            c.normal,
-            truth.restitution,
-        ),
-        None => c.point,
-    };
+    let c = find_contact(exp, world, flight, &exec.motion, exec.window_end)?;
+    let at = AtContact::new(world, flight, &exec.motion, &c);
     let out = arm_impact(
-        arm,
-        theta,
-        theta_dot,
-        &object,
-        impact_point,
-        c.normal,
-        truth.restitution,
+        &world.arm,
+        at.theta,
+        at.theta_dot,
+        &at.object,
+        at.point,
+        at.normal,
+        at.restitution,
         ImpactModel::Rigid,
     );
     // The reality gap of friction (Sec. VI's future work): the planner assumed none. Should
     // friction jam the contact (the trace has no end, `None`), the frictionless impact stands.
-    let frictional = (truth.friction > 0.0)
-        .then(|| {
-            batting::friction::arm_impact_with_friction(
-                arm,
+    let change = frictional_change(world, &at)
+        .unwrap_or_else(|| ImpactChange::frictionless(&out, at.theta_dot));
+    Some(StrikeStage {
+        contact: contact_record(&world.arm, &at, &c, plan),
+        impact: impact_record(&at, &out, &change),
+    })
+}
+
+/// The true bodies at the first contact, as the impact law takes them.
+struct AtContact {
+    /// The bat's angles: the executed joint angles with the true bat offsets (rad).
+    theta: [f64; 2],
+    /// The executed joint velocities (rad/s).
+    theta_dot: [f64; 2],
+    /// The true object just before the impact.
+    before: ObjectState,
+    /// The object with its true mass (kg) and inertia (kg·m²) and its state before.
+    object: ImpactObject,
+    /// Where the impulse acts (m): the contact point, or a line contact's resultant.
+    point: Vec2,
+    /// Unit normal from the bat into the object.
+    normal: Vec2,
+    /// The true coefficient of restitution.
+    restitution: f64,
+}
+
+impl AtContact {
+    /// The arm's executed state and the true object at contact `c`; a line contact (a polygon
+    /// edge flush on the bat) acts as one point contact at the resultant of its two end
+    /// impulses ([`line_contact_point`]).
+    fn new(
+        world: &TrialWorld,
+        flight: &Flight,
+        motion: &ArmMotion,
+        c: &super::contact::Contact,
+    ) -> AtContact {
+        let truth = &world.truth;
+        let (q, theta_dot) = motion.state_at(c.time);
+        let theta = world.bat_angles(q);
+        let before = flight.state_at(c.time);
+        let object = ImpactObject {
+            mass: truth.mass,
+            inertia: truth.inertia,
+            position: before.position,
+            velocity: before.velocity,
+            angular_velocity: before.angular_velocity,
+        };
+        let point = match c.flush {
+            Some(ends) => line_contact_point(
+                &world.arm,
                 theta,
                 theta_dot,
                 &object,
-                impact_point,
+                ends,
                 c.normal,
                 truth.restitution,
-                truth.friction,
+            ),
+            None => c.point,
+        };
+        AtContact {
+            theta,
+            theta_dot,
+            before,
+            object,
+            point,
+            normal: c.normal,
+            restitution: truth.restitution,
+        }
+    }
+}
+
+/// What an impact changes: the velocities it leaves and its normal impulse.
+struct ImpactChange {
+    /// The object's velocity after (m/s).
+    object_velocity: Vec2,
+    /// The object's angular velocity after (rad/s).
+    object_angular_velocity: f64,
+    /// The joint velocities after (rad/s).
+    theta_dot_after: [f64; 2],
+    /// The normal impulse (N·s).
+    impulse: f64,
+    /// The normal relative velocity after (m/s).
+    normal_velocity_after: f64,
+}
+
+impl ImpactChange {
+    /// The frictionless rigid-arm impact's change (the joints keep `theta_dot` where the
+    /// outcome has none).
+    fn frictionless(out: &ImpactOutcome, theta_dot: [f64; 2]) -> ImpactChange {
+        ImpactChange {
+            object_velocity: out.object_velocity,
+            object_angular_velocity: out.object_angular_velocity,
+            theta_dot_after: out.arm_theta_dot.unwrap_or(theta_dot),
+            impulse: out.normal.impulse,
+            normal_velocity_after: out.normal.normal_velocity_after,
+        }
+    }
+}
+
+/// The rigid-arm impact with the world's true Coulomb friction; `None` without friction or
+/// when friction jams the contact.
+fn frictional_change(world: &TrialWorld, at: &AtContact) -> Option<ImpactChange> {
+    let friction = world.truth.friction;
+    let f = (friction > 0.0)
+        .then(|| {
+            batting::friction::arm_impact_with_friction(
+                &world.arm,
+                at.theta,
+                at.theta_dot,
+                &at.object,
+                at.point,
+                at.normal,
+                at.restitution,
+                friction,
             )
         })
-        .flatten();
-    let (object_velocity, object_angular_velocity, theta_dot_after, impulse, vn_after) =
-        match frictional {
-            Some(f) => (
-                f.object_velocity,
-                f.object_angular_velocity,
-                f.arm_theta_dot,
-                f.impulse.normal_impulse,
-                c.normal.dot(&f.impulse.velocity_after),
-            ),
-            None => (
-                out.object_velocity,
-                out.object_angular_velocity,
-                out.arm_theta_dot.unwrap_or(theta_dot),
-                out.normal.impulse,
-                out.normal.normal_velocity_after,
-            ),
-        };
-    let (_, l2_hat) = arm.link_directions(theta);
-    let contact = ContactRecord {
+        .flatten()?;
+    Some(ImpactChange {
+        object_velocity: f.object_velocity,
+        object_angular_velocity: f.object_angular_velocity,
+        theta_dot_after: f.arm_theta_dot,
+        impulse: f.impulse.normal_impulse,
+        normal_velocity_after: at.normal.dot(&f.impulse.velocity_after),
+    })
+}
+
+/// The trace's record of the true contact `c`, against what `plan` predicted.
+fn contact_record(
+    arm: &ArmParams,
+    at: &AtContact,
+    c: &super::contact::Contact,
+    plan: &Plan,
+) -> ContactRecord {
+    let (_, l2_hat) = arm.link_directions(at.theta);
+    ContactRecord {
         time: c.time,
-        point: impact_point,
+        point: at.point,
         line_contact: c.flush,
         normal: c.normal,
-        bat_distance: l2_hat.dot(&(impact_point - arm.joint2(theta))),
+        bat_distance: l2_hat.dot(&(at.point - arm.joint2(at.theta))),
         feature: c.feature,
         time_error: c.time - plan.hit_time,
-        point_error: (impact_point - plan.contact_point).norm(),
-    };
+        point_error: (at.point - plan.contact_point).norm(),
+    }
+}
+
+/// The trace's record of the true impact: the states before and after (`out` the
+/// frictionless impact, for the normal velocity before and the batting velocity).
+fn impact_record(at: &AtContact, out: &ImpactOutcome, change: &ImpactChange) -> ImpactRecord {
+    let before = at.before;
     let after = ObjectState {
         position: before.position,
         angle: before.angle,
-        velocity: object_velocity,
-        angular_velocity: object_angular_velocity,
+        velocity: change.object_velocity,
+        angular_velocity: change.object_angular_velocity,
     };
-    let impact = ImpactRecord {
-        theta,
-        theta_dot_before: theta_dot,
-        theta_dot_after,
+    ImpactRecord {
+        theta: at.theta,
+        theta_dot_before: at.theta_dot,
+        theta_dot_after: change.theta_dot_after,
         object_before: before,
         object_after: after,
-        impulse,
-        normal_velocity: [out.normal.normal_velocity_before, vn_after],
+        impulse: change.impulse,
+        normal_velocity: [
+            out.normal.normal_velocity_before,
+            change.normal_velocity_after,
+        ],
         batting_velocity: out.batting_velocity,
-    };
-    Some(StrikeStage { contact, impact })
+    }
 }
 
 /// Stage fly: the batted object's true flight from the contact, and its closest approach to
@@ -1046,18 +1172,7 @@ pub fn run_trial(
     let seed = trial_seed(master, index);
     let world = match TrialWorld::new(exp, seed) {
         Ok(w) => w,
-        Err(e) => {
-            // Only a camera calibration drawn far outside its spread can fail to build: the
-            // throw is then recorded with no plan and the reason.
-            let truth = exp.settings.lab_world.draw(seed, &exp.nominal);
-            let aero = Aerodynamics {
-                drag: truth.drag_coefficient,
-                magnus: truth.magnus_coefficient,
-            };
-            let mut rec = TrialRecord::new(index, seed, &throw(exp, seed, aero), truth);
-            rec.no_plan_reason = Some(NoPlanReason::World(e.to_string()));
-            return (rec, None);
-        }
+        Err(e) => return (TrialRecord::world_failed(exp, index, seed, &e), None),
     };
     let thrown = throw(exp, seed, world.aero);
     let flight = &thrown.flight;
@@ -1066,69 +1181,72 @@ pub fn run_trial(
         step: SERIES_STEP,
         ..Series::default()
     });
-    let whole_flight = |series: &mut Option<Series>| {
-        if let Some(sr) = series.as_mut() {
-            sr.truth = sample_flight(flight, 0.0, flight.end_time());
-        }
-    };
     if thrown.closest_to_j1 > exp.reach {
         rec.outcome = classify(Happening::NeverInReach);
-        whole_flight(&mut series);
+        Series::keep_truth(&mut series, flight, flight.end_time());
         return (rec, series);
     }
     let frames = sense(exp, seed, flight, &world);
     let planned = plan(exp, &world, flight, &frames, detail);
-    rec.plan_attempts = planned.attempts;
-    rec.plans_made = planned.plans_made;
-    rec.no_plan_reason = planned.no_plan_reason.clone();
-    rec.plan_wall_us = planned.plan_wall_us.clone();
+    rec.take_plan_stage(&planned);
     if let Some(sr) = series.as_mut() {
-        sr.frames = frames[..planned.frames_used]
-            .iter()
-            .map(FrameSample::from)
-            .collect();
-        sr.estimates = planned.estimates.clone();
-        sr.plans = planned.plans.clone();
+        sr.take_plan_stage(&planned, &frames);
     }
     let Some(exec) = planned.executed else {
         rec.outcome = classify(Happening::NoPlan);
-        whole_flight(&mut series);
+        Series::keep_truth(&mut series, flight, flight.end_time());
         return (rec, series);
     };
     let plan = &exec.plan;
-    rec.estimate = exec.estimate.as_ref().map(|e| estimate_record(flight, e));
-    rec.plan = Some(plan_record(exp, &world, flight, &exec));
-    rec.replans_during_swing = exec.replans_during_swing;
+    rec.take_executed_plan(exp, &world, flight, &exec);
     let executed = execute_swing(exp, seed, plan, &exec.swing, flight);
     rec.arm = Some(executed.record);
     let arm = &exp.problem.arm;
     let Some(struck) = strike(exp, &world, flight, &executed, plan) else {
         rec.outcome = classify(Happening::NoContact);
+        Series::keep_truth(&mut series, flight, flight.end_time());
         if let Some(sr) = series.as_mut() {
-            sr.truth = sample_flight(flight, 0.0, flight.end_time());
-            sr.arm = sample_arm(arm, &executed.motion, executed.window_end);
-            sr.frames.retain(|f| f.time <= executed.window_end);
-            sr.estimates.retain(|e| e.time <= executed.window_end);
+            sr.keep_arm(arm, &executed, executed.window_end);
         }
         return (rec, series);
     };
-    rec.contact = Some(struck.contact);
-    rec.impact = Some(struck.impact);
     let flown = fly(exp, &world, &struck);
-    rec.miss_distance = Some(flown.miss_distance);
-    rec.arrival_time = Some(flown.arrival_time);
-    rec.landing_offset =
-        Some(flown.flight.state_at(flown.arrival_time).position - exp.problem.target);
-    rec.outcome = classify(Happening::Batted(flown.miss_distance));
+    rec.take_batted(exp, &struck, &flown);
+    let tc = struck.contact.time;
+    Series::keep_truth(&mut series, flight, tc);
     if let Some(sr) = series.as_mut() {
-        let tc = struck.contact.time;
-        sr.truth = sample_flight(flight, 0.0, tc);
         sr.post_impact = sample_flight(&flown.flight, tc, flown.flight.end_time());
-        sr.arm = sample_arm(arm, &executed.motion, executed.window_end);
-        sr.frames.retain(|f| f.time <= tc);
-        sr.estimates.retain(|e| e.time <= tc);
+        sr.keep_arm(arm, &executed, tc);
     }
     (rec, series)
+}
+
+impl Series {
+    /// The true flight before the impact, from the release to `to` (s), when there is a
+    /// series.
+    fn keep_truth(series: &mut Option<Series>, flight: &Flight, to: f64) {
+        if let Some(sr) = series.as_mut() {
+            sr.truth = sample_flight(flight, 0.0, to);
+        }
+    }
+
+    /// The frames handed to the loop and, from its detail, the estimates and attempts.
+    fn take_plan_stage(&mut self, planned: &PlanStage, frames: &[SensedFrame]) {
+        self.frames = frames[..planned.frames_used]
+            .iter()
+            .map(FrameSample::from)
+            .collect();
+        self.estimates = planned.estimates.clone();
+        self.plans = planned.plans.clone();
+    }
+
+    /// The executed arm to the end of the contact search, and only the frames and estimates up
+    /// to `to` (s).
+    fn keep_arm(&mut self, arm: &ArmParams, executed: &ExecuteStage, to: f64) {
+        self.arm = sample_arm(arm, &executed.motion, executed.window_end);
+        self.frames.retain(|f| f.time <= to);
+        self.estimates.retain(|e| e.time <= to);
+    }
 }
 
 impl TrialRecord {
@@ -1155,6 +1273,53 @@ impl TrialRecord {
             landing_offset: None,
             plan_wall_us: Vec::new(),
         }
+    }
+}
+
+impl TrialRecord {
+    /// The record of a throw whose world could not be built (only a camera calibration drawn
+    /// far outside its spread can fail): thrown in the drawn air, with no plan and the reason.
+    fn world_failed(exp: &Experiment, index: u64, seed: u64, e: &BattingError) -> TrialRecord {
+        let truth = exp.settings.lab_world.draw(seed, &exp.nominal);
+        let aero = Aerodynamics {
+            drag: truth.drag_coefficient,
+            magnus: truth.magnus_coefficient,
+        };
+        let mut rec = TrialRecord::new(index, seed, &throw(exp, seed, aero), truth);
+        rec.no_plan_reason = Some(NoPlanReason::World(e.to_string()));
+        rec
+    }
+
+    /// The plan stage's counts, reason and wall times.
+    fn take_plan_stage(&mut self, planned: &PlanStage) {
+        self.plan_attempts = planned.attempts;
+        self.plans_made = planned.plans_made;
+        self.no_plan_reason = planned.no_plan_reason.clone();
+        self.plan_wall_us = planned.plan_wall_us.clone();
+    }
+
+    /// The executed plan, the estimate it came from (with the truth) and its replans.
+    fn take_executed_plan(
+        &mut self,
+        exp: &Experiment,
+        world: &TrialWorld,
+        flight: &Flight,
+        exec: &LoopPlan,
+    ) {
+        self.estimate = exec.estimate.as_ref().map(|e| estimate_record(flight, e));
+        self.plan = Some(plan_record(exp, world, flight, exec));
+        self.replans_during_swing = exec.replans_during_swing;
+    }
+
+    /// The contact, the impact and the batted flight's closest approach, classified.
+    fn take_batted(&mut self, exp: &Experiment, struck: &StrikeStage, flown: &FlyStage) {
+        self.contact = Some(struck.contact);
+        self.impact = Some(struck.impact);
+        self.miss_distance = Some(flown.miss_distance);
+        self.arrival_time = Some(flown.arrival_time);
+        self.landing_offset =
+            Some(flown.flight.state_at(flown.arrival_time).position - exp.problem.target);
+        self.outcome = classify(Happening::Batted(flown.miss_distance));
     }
 }
 
