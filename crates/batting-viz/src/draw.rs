@@ -15,6 +15,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// A 2D chart with f64 axes.
 pub type Chart2d<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// A chart's plotting area, in data coordinates on both axes.
+pub type PlotArea<DB> = DrawingArea<DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// How a set of axes is laid out.
 #[derive(Debug, Clone)]
@@ -572,78 +574,127 @@ pub fn legend_at<DB: DrawingBackend>(
 ) -> Result<(), VizError> {
     let (w, h) = legend_size(area, entries, style)?;
     let s = *style;
-    area.draw(&Rectangle::new(
-        [(x0, y0), (x0 + w, y0 + h)],
-        s.fill_alpha(WHITE, 0.92),
-    ))?;
-    area.draw(&Rectangle::new(
-        [(x0, y0), (x0 + w, y0 + h)],
-        s.stroke(style::QUIET, 1.0),
-    ))?;
+    legend_box(area, [(x0, y0), (x0 + w, y0 + h)], style)?;
     let font = s.font(LEGEND_FONT).pos(Pos::new(HPos::Left, VPos::Center));
     for (k, e) in entries.iter().enumerate() {
+        let slot = GlyphSlot::row(x0, y0, k, style);
+        draw_glyph(area, e.glyph, &slot, style)?;
+        area.draw(&Text::new(
+            e.label.clone(),
+            (slot.x1 + s.px(LEGEND_PAD), slot.cy),
+            font.clone(),
+        ))?;
+    }
+    Ok(())
+}
+
+/// The legend's box: white, nearly opaque, with a quiet frame, over `corners` (device px).
+fn legend_box<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    corners: [(i32, i32); 2],
+    style: &Style,
+) -> Result<(), VizError> {
+    let s = *style;
+    area.draw(&Rectangle::new(corners, s.fill_alpha(WHITE, 0.92)))?;
+    area.draw(&Rectangle::new(corners, s.stroke(style::QUIET, 1.0)))?;
+    Ok(())
+}
+
+/// Where a legend row's glyph goes (device px).
+struct GlyphSlot {
+    /// Left end of the glyph.
+    x0: i32,
+    /// Right end of the glyph (the label starts a pad after it).
+    x1: i32,
+    /// Its middle.
+    mid: i32,
+    /// The row's vertical centre.
+    cy: i32,
+}
+
+impl GlyphSlot {
+    /// The glyph of row `k` of a legend whose box has its top-left corner at `(x0, y0)`.
+    fn row(x0: i32, y0: i32, k: usize, style: &Style) -> GlyphSlot {
+        let s = *style;
         let cy = y0 + s.px(LEGEND_PAD + LEGEND_ROW * (k as f64 + 0.5));
         let gx0 = x0 + s.px(LEGEND_PAD);
         let gx1 = gx0 + s.px(GLYPH_WIDTH);
-        let gm = (gx0 + gx1) / 2;
-        match e.glyph {
-            Glyph::Line(c, wd) => area.draw(&PathElement::new(
-                vec![(gx0, cy), (gx1, cy)],
-                s.stroke(c, wd),
-            ))?,
-            Glyph::Dashed(c, wd) => area.draw(&DashedPathElement::new(
-                vec![(gx0, cy), (gx1, cy)],
-                s.px(7.0),
-                s.px(4.0),
-                s.stroke(c, wd),
-            ))?,
-            Glyph::Marker(m, c, size) => {
-                let r = s.px(size).max(1);
-                match m {
-                    Marker::Cross => {
-                        area.draw(&Cross::new((gm, cy), r, s.stroke(c, size * 0.35)))?
-                    }
-                    Marker::Disc => {
-                        area.draw(&Circle::new((gm, cy), r, s.fill(c)))?;
-                        area.draw(&Circle::new((gm, cy), r, s.stroke(INK, 1.5)))?;
-                    }
-                    Marker::Ring => {
-                        area.draw(&Circle::new((gm, cy), r, s.fill(WHITE)))?;
-                        area.draw(&Circle::new((gm, cy), r, s.stroke(c, 2.0)))?;
-                    }
-                    Marker::Square => area.draw(&Rectangle::new(
-                        [(gm - r, cy - r), (gm + r, cy + r)],
-                        s.fill(c),
-                    ))?,
-                }
-            }
-            Glyph::Patch(fill, edge) => {
-                let hh = s.px(LEGEND_FONT * 0.45);
-                area.draw(&Rectangle::new(
-                    [(gx0, cy - hh), (gx1, cy + hh)],
-                    s.fill(fill),
-                ))?;
-                area.draw(&Rectangle::new(
-                    [(gx0, cy - hh), (gx1, cy + hh)],
-                    s.stroke(edge, 1.0),
-                ))?;
-            }
-            Glyph::Arm(link, bat) => {
-                area.draw(&PathElement::new(
-                    vec![(gx0, cy), (gm, cy)],
-                    s.stroke(link, 4.0),
-                ))?;
-                area.draw(&PathElement::new(
-                    vec![(gm, cy), (gx1, cy)],
-                    s.stroke(bat, 6.0),
-                ))?;
-            }
+        GlyphSlot {
+            x0: gx0,
+            x1: gx1,
+            mid: (gx0 + gx1) / 2,
+            cy,
         }
-        area.draw(&Text::new(
-            e.label.clone(),
-            (gx1 + s.px(LEGEND_PAD), cy),
-            font.clone(),
-        ))?;
+    }
+}
+
+/// Draw one legend glyph (a line, dash, marker, patch or arm) in its slot.
+fn draw_glyph<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    glyph: Glyph,
+    slot: &GlyphSlot,
+    style: &Style,
+) -> Result<(), VizError> {
+    let s = *style;
+    let (gx0, gx1, gm, cy) = (slot.x0, slot.x1, slot.mid, slot.cy);
+    match glyph {
+        Glyph::Line(c, wd) => area.draw(&PathElement::new(
+            vec![(gx0, cy), (gx1, cy)],
+            s.stroke(c, wd),
+        ))?,
+        Glyph::Dashed(c, wd) => area.draw(&DashedPathElement::new(
+            vec![(gx0, cy), (gx1, cy)],
+            s.px(7.0),
+            s.px(4.0),
+            s.stroke(c, wd),
+        ))?,
+        Glyph::Marker(m, c, size) => draw_marker_glyph(area, m, c, size, (gm, cy), style)?,
+        Glyph::Patch(fill, edge) => {
+            let hh = s.px(LEGEND_FONT * 0.45);
+            let corners = [(gx0, cy - hh), (gx1, cy + hh)];
+            area.draw(&Rectangle::new(corners, s.fill(fill)))?;
+            area.draw(&Rectangle::new(corners, s.stroke(edge, 1.0)))?;
+        }
+        Glyph::Arm(link, bat) => {
+            area.draw(&PathElement::new(
+                vec![(gx0, cy), (gm, cy)],
+                s.stroke(link, 4.0),
+            ))?;
+            area.draw(&PathElement::new(
+                vec![(gm, cy), (gx1, cy)],
+                s.stroke(bat, 6.0),
+            ))?;
+        }
+    }
+    Ok(())
+}
+
+/// A legend's marker glyph of `size` logical px centred at `centre` (device px).
+fn draw_marker_glyph<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    marker: Marker,
+    c: RGBColor,
+    size: f64,
+    centre: (i32, i32),
+    style: &Style,
+) -> Result<(), VizError> {
+    let s = *style;
+    let r = s.px(size).max(1);
+    let (gm, cy) = centre;
+    match marker {
+        Marker::Cross => area.draw(&Cross::new((gm, cy), r, s.stroke(c, size * 0.35)))?,
+        Marker::Disc => {
+            area.draw(&Circle::new((gm, cy), r, s.fill(c)))?;
+            area.draw(&Circle::new((gm, cy), r, s.stroke(INK, 1.5)))?;
+        }
+        Marker::Ring => {
+            area.draw(&Circle::new((gm, cy), r, s.fill(WHITE)))?;
+            area.draw(&Circle::new((gm, cy), r, s.stroke(c, 2.0)))?;
+        }
+        Marker::Square => area.draw(&Rectangle::new(
+            [(gm - r, cy - r), (gm + r, cy + r)],
+            s.fill(c),
+        ))?,
     }
     Ok(())
 }

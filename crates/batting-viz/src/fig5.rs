@@ -14,7 +14,7 @@ use crate::{Figure, VizError};
 use batting::arm::ArmParams;
 use batting::flight::ObjectState;
 use batting::math::Vec2;
-use batting::planner::{HitTime, Stage};
+use batting::planner::{HitTime, Problem, Stage};
 use batting::scenario::Scenario;
 use batting::shapes::{ObjectShape, SamplingDensity};
 use plotters::coord::Shift;
@@ -186,108 +186,14 @@ pub struct Fig5 {
 impl Fig5 {
     /// Scan the flight and collect the feasible poses.
     pub fn compute(scenario: &Scenario, settings: &Fig5Settings) -> Result<Fig5, VizError> {
-        for (name, v) in [
-            ("smooth_samples", settings.smooth_samples),
-            ("edge_samples", settings.edge_samples),
-            ("vertex_samples", settings.vertex_samples),
-        ] {
-            if v == 0 || v > MAX_SAMPLES {
-                return Err(VizError::Settings(format!(
-                    "fig5 {name} must be in 1..={MAX_SAMPLES}, got {v}"
-                )));
-            }
-        }
+        let density = sampling_density(settings)?;
         let mut problem = scenario.problem.clone();
         problem.settings.hit_time = None; // Fig. 5 scans the whole flight
-        let density = SamplingDensity {
-            smooth: settings.smooth_samples,
-            per_edge: settings.edge_samples,
-            per_vertex: settings.vertex_samples,
-        };
-        let patches = problem.object.shape.as_shape().patches();
-        let params: Vec<(usize, f64)> = patches
-            .iter()
-            .enumerate()
-            .flat_map(|(i, p)| p.samples(&density).into_iter().map(move |s| (i, s)))
-            .collect();
-        let set_at = |h: f64| -> Option<PoseSet> {
-            let ctx = HitTime::new(&problem, &scenario.throw, scenario.throw_time, h);
-            if !ctx.in_reach() {
-                return None;
-            }
-            let mut poses = Vec::new();
-            for (index, &(patch, s)) in params.iter().enumerate() {
-                let (stages, candidates) = ctx.evaluate(patch, s);
-                for (branch, stage) in stages.iter().enumerate() {
-                    if *stage < Stage::JointVelocity {
-                        continue;
-                    }
-                    if let Some(c) = candidates.iter().find(|c| c.branch == branch) {
-                        poses.push(PoseSample {
-                            index,
-                            patch,
-                            parameter: s,
-                            branch,
-                            theta: c.pose.theta,
-                            point: c.point,
-                            normal: c.normal,
-                            bat_distance: c.pose.bat_distance,
-                        });
-                    }
-                }
-            }
-            Some(PoseSet {
-                hit_time: h,
-                object: ctx.object,
-                samples: params.len(),
-                poses,
-            })
-        };
-        let mut sets = Vec::new();
-        for h in problem.hit_times(scenario.throw_time) {
-            match set_at(h) {
-                Some(set) => sets.push(set),
-                None if !sets.is_empty() => break, // out of reach for good
-                None => {}
-            }
-        }
-        let with_poses: Vec<&PoseSet> = sets.iter().filter(|s| !s.poses.is_empty()).collect();
-        let chosen: Vec<PoseSet> = match settings.highlight_times {
-            Some(times) => {
-                let mut v = Vec::new();
-                for t in times {
-                    if !t.is_finite() || t <= scenario.throw_time {
-                        return Err(VizError::Settings(format!(
-                            "fig5 highlight time {t} must come after the throw time {}",
-                            scenario.throw_time
-                        )));
-                    }
-                    match set_at(t) {
-                        Some(set) if !set.poses.is_empty() => v.push(set),
-                        _ => {
-                            return Err(VizError::Settings(format!(
-                                "fig5: no feasible pose at hit time {t} s"
-                            )))
-                        }
-                    }
-                }
-                v
-            }
-            None if with_poses.is_empty() => Vec::new(),
-            None => {
-                // In each half of the hit times with poses, the one with the most poses.
-                let n = with_poses.len();
-                let half = n.div_ceil(2);
-                let mut picks: Vec<usize> = [(0, half), (half, n)]
-                    .into_iter()
-                    .filter(|(a, b)| b > a)
-                    .filter_map(|(a, b)| {
-                        (a..b).max_by_key(|&i| (with_poses[i].poses.len(), std::cmp::Reverse(i)))
-                    })
-                    .collect();
-                picks.dedup();
-                picks.into_iter().map(|i| with_poses[i].clone()).collect()
-            }
+        let scan = PoseScan::new(&problem, scenario, &density);
+        let sets = scan.flight();
+        let chosen = match settings.highlight_times {
+            Some(times) => scan.at_times(times)?,
+            None => busiest_in_halves(&sets),
         };
         let highlights = chosen
             .into_iter()
@@ -332,6 +238,147 @@ impl Fig5 {
     }
 }
 
+/// The boundary sampling of `settings`, each count checked to be in `1..=MAX_SAMPLES`.
+fn sampling_density(settings: &Fig5Settings) -> Result<SamplingDensity, VizError> {
+    for (name, v) in [
+        ("smooth_samples", settings.smooth_samples),
+        ("edge_samples", settings.edge_samples),
+        ("vertex_samples", settings.vertex_samples),
+    ] {
+        if v == 0 || v > MAX_SAMPLES {
+            return Err(VizError::Settings(format!(
+                "fig5 {name} must be in 1..={MAX_SAMPLES}, got {v}"
+            )));
+        }
+    }
+    Ok(SamplingDensity {
+        smooth: settings.smooth_samples,
+        per_edge: settings.edge_samples,
+        per_vertex: settings.vertex_samples,
+    })
+}
+
+/// The scan of feasible poses: the problem, the throw and the boundary samples.
+struct PoseScan<'a> {
+    /// The problem, without a fixed hit time.
+    problem: &'a Problem,
+    /// The scenario (its throw state and time).
+    scenario: &'a Scenario,
+    /// Every boundary sample: (patch index, contact parameter), counter-clockwise.
+    params: Vec<(usize, f64)>,
+}
+
+impl<'a> PoseScan<'a> {
+    /// The boundary of `problem`'s object sampled at `density`.
+    fn new(problem: &'a Problem, scenario: &'a Scenario, density: &SamplingDensity) -> Self {
+        let patches = problem.object.shape.as_shape().patches();
+        let params = patches
+            .iter()
+            .enumerate()
+            .flat_map(|(i, p)| p.samples(density).into_iter().map(move |s| (i, s)))
+            .collect();
+        PoseScan {
+            problem,
+            scenario,
+            params,
+        }
+    }
+
+    /// The feasible poses at hit time `h` (s): every boundary sample's branches that reach
+    /// [`Stage::JointVelocity`]; `None` when the object is out of reach then.
+    fn set_at(&self, h: f64) -> Option<PoseSet> {
+        let ctx = HitTime::new(
+            self.problem,
+            &self.scenario.throw,
+            self.scenario.throw_time,
+            h,
+        );
+        if !ctx.in_reach() {
+            return None;
+        }
+        let mut poses = Vec::new();
+        for (index, &(patch, s)) in self.params.iter().enumerate() {
+            let (stages, candidates) = ctx.evaluate(patch, s);
+            for (branch, stage) in stages.iter().enumerate() {
+                if *stage < Stage::JointVelocity {
+                    continue;
+                }
+                if let Some(c) = candidates.iter().find(|c| c.branch == branch) {
+                    poses.push(PoseSample {
+                        index,
+                        patch,
+                        parameter: s,
+                        branch,
+                        theta: c.pose.theta,
+                        point: c.point,
+                        normal: c.normal,
+                        bat_distance: c.pose.bat_distance,
+                    });
+                }
+            }
+        }
+        Some(PoseSet {
+            hit_time: h,
+            object: ctx.object,
+            samples: self.params.len(),
+            poses,
+        })
+    }
+
+    /// Every planner hit time while the object is in reach, until it leaves reach for good.
+    fn flight(&self) -> Vec<PoseSet> {
+        let mut sets = Vec::new();
+        for h in self.problem.hit_times(self.scenario.throw_time) {
+            match self.set_at(h) {
+                Some(set) => sets.push(set),
+                None if !sets.is_empty() => break, // out of reach for good
+                None => {}
+            }
+        }
+        sets
+    }
+
+    /// The poses at the user's two hit times (s), each after the throw and with a feasible
+    /// pose.
+    fn at_times(&self, times: [f64; 2]) -> Result<Vec<PoseSet>, VizError> {
+        let throw_time = self.scenario.throw_time;
+        let mut v = Vec::new();
+        for t in times {
+            if !t.is_finite() || t <= throw_time {
+                return Err(VizError::Settings(format!(
+                    "fig5 highlight time {t} must come after the throw time {throw_time}"
+                )));
+            }
+            match self.set_at(t) {
+                Some(set) if !set.poses.is_empty() => v.push(set),
+                _ => {
+                    return Err(VizError::Settings(format!(
+                        "fig5: no feasible pose at hit time {t} s"
+                    )))
+                }
+            }
+        }
+        Ok(v)
+    }
+}
+
+/// The default highlights: in each half of the hit times with poses, the one with the most
+/// poses (the earlier on a tie); none without feasible poses.
+fn busiest_in_halves(sets: &[PoseSet]) -> Vec<PoseSet> {
+    let with_poses: Vec<&PoseSet> = sets.iter().filter(|s| !s.poses.is_empty()).collect();
+    let n = with_poses.len();
+    let half = n.div_ceil(2);
+    let mut picks: Vec<usize> = [(0, half), (half, n)]
+        .into_iter()
+        .filter(|(a, b)| b > a)
+        .filter_map(|(a, b)| {
+            (a..b).max_by_key(|&i| (with_poses[i].poses.len(), std::cmp::Reverse(i)))
+        })
+        .collect();
+    picks.dedup();
+    picks.into_iter().map(|i| with_poses[i].clone()).collect()
+}
+
 /// The boundary sample drawn as an arm: one reached by both branches if any (as the paper's
 /// P₁ and P₂), else the middle feasible sample; all its poses.
 fn choose_drawn(set: &PoseSet) -> Vec<PoseSample> {
@@ -373,6 +420,8 @@ impl Figure for Fig5 {
 }
 
 impl Fig5 {
+    /// (a): every scanned hit time's feasible poses in the (θ₁, θ₂) plane, coloured by time,
+    /// the highlighted ones thick with the poses drawn in (b) marked.
     fn draw_poses<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
@@ -383,58 +432,14 @@ impl Fig5 {
             &format!("(a) feasible arm poses over the flight ({})", self.scenario),
             style,
         )?;
-        let points = self
-            .sets
-            .iter()
-            .chain(self.highlights.iter().map(|h| &h.set))
-            .flat_map(|s| s.poses.iter().map(|p| (p.theta[0], p.theta[1])));
-        let bounds = match Bounds::of(points) {
-            Some(b) => b.padded(0.08, 0.2),
-            None => Bounds {
-                x0: self.arm.theta1_range[0],
-                x1: self.arm.theta1_range[1],
-                y0: self.arm.theta2_range[0],
-                y1: self.arm.theta2_range[1],
-            },
-        };
         let spec = AxesSpec {
             x_desc: "θ1 (rad)",
             y_desc: "θ2 (rad)",
             ..AxesSpec::default()
         };
-        let mut ax = draw::axes(&area, bounds, &spec, style)?;
-        let s = *style;
-        for set in &self.sets {
-            let c = self.color(set.hit_time);
-            for curve in set.curves() {
-                if curve.len() == 1 {
-                    ax.marker(curve[0], Marker::Disc, 2.0, c)?;
-                } else {
-                    ax.line(&curve, s.stroke(c, 2.5))?;
-                }
-            }
-        }
-        for (k, h) in self.highlights.iter().enumerate() {
-            let c = self.color(h.set.hit_time);
-            for curve in h.set.curves() {
-                ax.line(&curve, s.stroke(style::INK, 7.0))?;
-                ax.line(&curve, s.stroke(c, 4.0))?;
-            }
-            for (j, p) in h.drawn.iter().enumerate() {
-                let q = (p.theta[0], p.theta[1]);
-                ax.marker(q, Marker::Cross, 9.0, style::INK)?;
-                if j == 0 {
-                    ax.text(
-                        &format!("P{}: t = {:.2} s", k + 1, h.set.hit_time),
-                        q,
-                        (12.0, -12.0),
-                        Pos::new(HPos::Left, VPos::Bottom),
-                        LEGEND_FONT,
-                        style::INK,
-                    )?;
-                }
-            }
-        }
+        let mut ax = draw::axes(&area, self.pose_bounds(), &spec, style)?;
+        self.draw_pose_curves(&mut ax)?;
+        self.draw_highlighted_poses(&mut ax)?;
         if self.sets.iter().all(|s| s.poses.is_empty()) {
             let b = ax.bounds;
             ax.text(
@@ -462,13 +467,84 @@ impl Fig5 {
         ax.legend_avoiding(&entries, &pts)
     }
 
+    /// The (θ₁, θ₂) range of panel (a) (rad): every feasible pose, padded, or the joint
+    /// ranges when there is none.
+    fn pose_bounds(&self) -> Bounds {
+        let points = self
+            .sets
+            .iter()
+            .chain(self.highlights.iter().map(|h| &h.set))
+            .flat_map(|s| s.poses.iter().map(|p| (p.theta[0], p.theta[1])));
+        match Bounds::of(points) {
+            Some(b) => b.padded(0.08, 0.2),
+            None => Bounds {
+                x0: self.arm.theta1_range[0],
+                x1: self.arm.theta1_range[1],
+                y0: self.arm.theta2_range[0],
+                y1: self.arm.theta2_range[1],
+            },
+        }
+    }
+
+    /// Every scanned hit time's pose curves in its colour (a lone pose as a dot).
+    fn draw_pose_curves<DB: DrawingBackend>(
+        &self,
+        ax: &mut draw::Axes<'_, DB>,
+    ) -> Result<(), VizError> {
+        let s = ax.style;
+        for set in &self.sets {
+            let c = self.color(set.hit_time);
+            for curve in set.curves() {
+                if curve.len() == 1 {
+                    ax.marker(curve[0], Marker::Disc, 2.0, c)?;
+                } else {
+                    ax.line(&curve, s.stroke(c, 2.5))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The highlighted hit times' curves, thick and rimmed, with the poses drawn in (b)
+    /// crossed and the first labelled `Pk: t = …`.
+    fn draw_highlighted_poses<DB: DrawingBackend>(
+        &self,
+        ax: &mut draw::Axes<'_, DB>,
+    ) -> Result<(), VizError> {
+        let s = ax.style;
+        for (k, h) in self.highlights.iter().enumerate() {
+            let c = self.color(h.set.hit_time);
+            for curve in h.set.curves() {
+                ax.line(&curve, s.stroke(style::INK, 7.0))?;
+                ax.line(&curve, s.stroke(c, 4.0))?;
+            }
+            for (j, p) in h.drawn.iter().enumerate() {
+                let q = (p.theta[0], p.theta[1]);
+                ax.marker(q, Marker::Cross, 9.0, style::INK)?;
+                if j == 0 {
+                    ax.text(
+                        &format!("P{}: t = {:.2} s", k + 1, h.set.hit_time),
+                        q,
+                        (12.0, -12.0),
+                        Pos::new(HPos::Left, VPos::Bottom),
+                        LEGEND_FONT,
+                        style::INK,
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// (b): the highlighted objects in the plane with their contact segments and the arm in
+    /// their drawn poses, over the centre of mass path.
     fn draw_plane<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
         style: &Style,
     ) -> Result<(), VizError> {
         let area = draw::titled(area, "(b) the object at the highlighted times", style)?;
-        let (lo, hi) = self.time_range();
+        let (_, hi) = self.time_range();
         let path: Vec<(f64, f64)> = flight_path(
             &self.throw.0,
             self.gravity,
@@ -488,6 +564,25 @@ impl Fig5 {
                     .collect()
             })
             .collect();
+        let pts = self.plane_extent(&outlines);
+        let entries = self.plane_legend();
+        let mut ax = draw::plane_axes(&area, &pts, 0.06, &entries, style)?;
+        let s = *style;
+        ax.dashed(&path, s.stroke(style::QUIET, 1.5), 7.0, 5.0)?;
+        ax.base()?;
+        if self.highlights.is_empty() {
+            ax.arm(&self.arm, self.arm.initial_angles, &ArmLook::default())?;
+        }
+        self.draw_highlighted_plane(&mut ax, &outlines)?;
+        let mut avoid = pts.clone();
+        avoid.extend(path.iter().copied());
+        ax.legend_avoiding(&entries, &avoid)
+    }
+
+    /// What panel (b) must show (m): J₁, the drawn arms and the objects' `outlines`; with
+    /// nothing feasible, the arm at rest and the flight through the scanned times.
+    fn plane_extent(&self, outlines: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
+        let (lo, hi) = self.time_range();
         let mut pts: Vec<(f64, f64)> = vec![(0.0, 0.0)];
         for h in &self.highlights {
             for p in &h.drawn {
@@ -496,7 +591,6 @@ impl Fig5 {
         }
         pts.extend(outlines.iter().flatten().copied());
         if self.highlights.is_empty() {
-            // Nothing feasible: show the arm at rest and the flight through the scanned times.
             let start = lo.max(self.throw.1);
             pts.extend(
                 flight_path(
@@ -510,6 +604,12 @@ impl Fig5 {
             );
             pts.extend(arm_points(&self.arm, self.arm.initial_angles));
         }
+        pts
+    }
+
+    /// Panel (b)'s legend: each highlighted object, the contact segment and the arm (or the
+    /// arm at rest), and the path.
+    fn plane_legend(&self) -> Vec<LegendEntry> {
         let mut entries = Vec::new();
         for (k, h) in self.highlights.iter().enumerate() {
             let c = self.color(h.set.hit_time);
@@ -542,14 +642,18 @@ impl Fig5 {
             Glyph::Dashed(style::QUIET, 1.5),
             "centre of mass path",
         ));
-        let mut ax = draw::plane_axes(&area, &pts, 0.06, &entries, style)?;
-        let s = *style;
-        ax.dashed(&path, s.stroke(style::QUIET, 1.5), 7.0, 5.0)?;
-        ax.base()?;
-        if self.highlights.is_empty() {
-            ax.arm(&self.arm, self.arm.initial_angles, &ArmLook::default())?;
-        }
-        for (h, outline) in self.highlights.iter().zip(&outlines) {
+        entries
+    }
+
+    /// Each highlighted object (its outline of `outlines`) filled in its colour, with its
+    /// centre, the arm in its drawn poses (the later ones faded) and its contact segments.
+    fn draw_highlighted_plane<DB: DrawingBackend>(
+        &self,
+        ax: &mut draw::Axes<'_, DB>,
+        outlines: &[Vec<(f64, f64)>],
+    ) -> Result<(), VizError> {
+        let s = ax.style;
+        for (h, outline) in self.highlights.iter().zip(outlines) {
             let c = self.color(h.set.hit_time);
             ax.outline(outline, s.stroke(c, 1.5), Some(s.fill(lighten(c, 0.75))))?;
             ax.marker(xy(h.set.object.position), Marker::Disc, 2.5, c)?;
@@ -562,12 +666,10 @@ impl Fig5 {
                 ax.arm(&self.arm, p.theta, &look)?;
             }
             for seg in h.set.contact_segments() {
-                draw_segment(&mut ax, &seg, 7.0)?;
+                draw_segment(ax, &seg, 7.0)?;
             }
         }
-        let mut avoid = pts.clone();
-        avoid.extend(path.iter().copied());
-        ax.legend_avoiding(&entries, &avoid)
+        Ok(())
     }
 
     /// (c): each highlighted object enlarged, with its contact segment and the bat.

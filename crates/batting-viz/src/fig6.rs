@@ -822,6 +822,9 @@ impl Fig6 {
         CATEGORICAL[i % CATEGORICAL.len()]
     }
 
+    /// Panel (a): the feasible states at the hit time in the (θ₁, θ̇₁) plane with the
+    /// constraint curves, the η_c curves and the optimum, and beside them the legend and the
+    /// states spelled out.
     fn draw_states<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
@@ -843,7 +846,15 @@ impl Fig6 {
             ..AxesSpec::default()
         };
         let mut ax = draw::axes(&plot, self.window, &spec, style)?;
-        let s = *style;
+        self.draw_region(&mut ax)?;
+        self.draw_constraint_curves(&mut ax)?;
+        self.draw_eta_and_states(&mut ax)?;
+        self.draw_state_side(&side, entries, style)
+    }
+
+    /// The feasible region filled (a degenerate one as a line).
+    fn draw_region<DB: DrawingBackend>(&self, ax: &mut draw::Axes<'_, DB>) -> Result<(), VizError> {
+        let s = ax.style;
         for poly in self.region() {
             if poly.len() == 2 {
                 ax.line(&poly, s.stroke(style::FEASIBLE_FILL, 2.0))?;
@@ -851,7 +862,16 @@ impl Fig6 {
                 ax.fill(&poly, s.fill(style::FEASIBLE_FILL))?;
             }
         }
-        // Constraint curves: the whole zero set thin and dashed, the bounding parts solid.
+        Ok(())
+    }
+
+    /// Constraint curves: the whole zero set thin and dashed, the bounding parts solid in the
+    /// constraint's colour.
+    fn draw_constraint_curves<DB: DrawingBackend>(
+        &self,
+        ax: &mut draw::Axes<'_, DB>,
+    ) -> Result<(), VizError> {
+        let s = ax.style;
         for cv in &self.curves {
             if !self.bounding.contains(&cv.constraint) {
                 ax.dashed(&cv.points, s.stroke(style::QUIET, 1.2), 6.0, 5.0)?;
@@ -874,6 +894,16 @@ impl Fig6 {
                 ax.line(&piece, s.stroke(c, 3.5))?;
             }
         }
+        Ok(())
+    }
+
+    /// The physical (solid) and printed (dashed) η_c curves, the non-optimal state when there
+    /// is one and the optimum.
+    fn draw_eta_and_states<DB: DrawingBackend>(
+        &self,
+        ax: &mut draw::Axes<'_, DB>,
+    ) -> Result<(), VizError> {
+        let s = ax.style;
         let (physical, printed) = self.eta_curves();
         for p in &physical {
             ax.line(p, s.stroke(style::INK, 2.5))?;
@@ -895,13 +925,22 @@ impl Fig6 {
             Marker::Disc,
             8.0,
             style::OPTIMUM,
-        )?;
+        )
+    }
 
+    /// Beside panel (a): the legend, a little above the middle, and the states spelled out
+    /// under it.
+    fn draw_state_side<DB: DrawingBackend>(
+        &self,
+        side: &DrawingArea<DB, Shift>,
+        entries: &[LegendEntry],
+        style: &Style,
+    ) -> Result<(), VizError> {
+        let s = *style;
         let (_, sh) = side.dim_in_pixel();
-        let lh = draw::legend_size(&side, entries, style)?.1;
+        let lh = draw::legend_size(side, entries, style)?.1;
         let top = ((sh as i32 - lh) / 2 - s.px(60.0)).max(0);
-        draw::legend_at(&side, entries, (s.px(6.0), top), style)?;
-        // The states spelled out under the legend.
+        draw::legend_at(side, entries, (s.px(6.0), top), style)?;
         let font = s.font(LEGEND_FONT);
         let mut y = top + lh + s.px(24.0);
         for (line, color) in self.state_lines() {

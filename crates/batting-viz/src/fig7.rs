@@ -118,68 +118,22 @@ impl Fig7 {
                 settings.arm_poses
             )));
         }
-        let plan = match scenario.plan() {
-            PlanOutcome::Planned(p) => *p,
-            PlanOutcome::Infeasible(inf) => {
-                return Err(VizError::NoPlan {
-                    scenario: scenario.name.clone(),
-                    summary: inf.summary,
-                })
-            }
-        };
+        let plan = planned(scenario)?;
         let problem = &scenario.problem;
         let g = problem.gravity;
         let arm = problem.arm.clone();
-        let tau = plan.timing.tau;
-        let n = settings.arm_poses;
-        let swing = (0..n)
-            .map(|k| {
-                let elapsed = tau * k as f64 / (n - 1) as f64;
-                let (theta, _, _) = swing_state(arm.initial_angles, &plan.timing, elapsed);
-                SwingPose {
-                    time: plan.motion_start_time + elapsed,
-                    theta,
-                }
-            })
-            .collect();
-        let t0 = scenario.throw_time;
-        let before = plan.hit_time - t0;
-        let step = match settings.object_step {
-            Some(s) if s.is_finite() && s > 0.0 => s,
-            Some(s) => {
-                return Err(VizError::Settings(format!(
-                    "fig7 object_step must be positive, got {s}"
-                )))
-            }
-            None => round_step(before, 8.0),
-        };
+        let swing = swing_poses(&arm, &plan, settings.arm_poses);
+        let before = plan.hit_time - scenario.throw_time;
         let after = (plan.arrival_time - plan.hit_time).max(0.0);
+        let (step, outgoing_step) = object_steps(settings, before, after)?;
         let outgoing_state = ObjectState {
             position: plan.object_at_impact.position,
             angle: plan.object_at_impact.angle,
             velocity: plan.impact.object_velocity,
             angular_velocity: plan.impact.object_angular_velocity,
         };
-        let incoming: Vec<ObjectPose> = (0..MAX_OUTLINES)
-            .map(|k| k as f64 * step)
-            .take_while(|dt| *dt < before - 0.3 * step)
-            .map(|dt| ObjectPose {
-                time: t0 + dt,
-                state: scenario.throw.after(dt, g),
-            })
-            .collect();
-        let outgoing_step = match settings.object_step {
-            Some(s) => s,
-            None => round_step(after, 5.0),
-        };
-        let outgoing: Vec<ObjectPose> = (1..MAX_OUTLINES)
-            .map(|k| k as f64 * outgoing_step)
-            .take_while(|dt| *dt <= after + 1e-9)
-            .map(|dt| ObjectPose {
-                time: plan.hit_time + dt,
-                state: outgoing_state.after(dt, g),
-            })
-            .collect();
+        let incoming = incoming_poses(scenario, before, step);
+        let outgoing = outgoing_poses(&outgoing_state, plan.hit_time, after, outgoing_step, g);
         let mut fig = Fig7 {
             scenario: scenario.name.clone(),
             arm,
@@ -196,14 +150,22 @@ impl Fig7 {
             height: 1000,
             inset: settings.inset,
         };
-        // As tall as the scene needs at the figure's width, so that little of it is empty.
-        if let Some(b) = Bounds::of(fig.scene_points()) {
-            let (w, h) = ((b.x1 - b.x0).max(1e-3), (b.y1 - b.y0).max(1e-3));
-            let plot_w = FIG7_WIDTH as f64 - 150.0;
-            let extra = 150.0 + draw::legend_height(&fig.legend_entries()) + 20.0;
-            fig.height = (plot_w * h / w * 1.1 + extra).clamp(800.0, 1500.0) as u32;
-        }
+        fig.height = fig.fitted_height();
         Ok(fig)
+    }
+
+    /// As tall as the scene needs at the figure's width (logical px), so that little of it is
+    /// empty: 800 to 1500, 1000 without a scene.
+    fn fitted_height(&self) -> u32 {
+        match Bounds::of(self.scene_points()) {
+            Some(b) => {
+                let (w, h) = ((b.x1 - b.x0).max(1e-3), (b.y1 - b.y0).max(1e-3));
+                let plot_w = FIG7_WIDTH as f64 - 150.0;
+                let extra = 150.0 + draw::legend_height(&self.legend_entries()) + 20.0;
+                (plot_w * h / w * 1.1 + extra).clamp(800.0, 1500.0) as u32
+            }
+            None => self.height,
+        }
     }
 
     /// Every point the scene must show (m).
@@ -269,6 +231,77 @@ impl Fig7 {
     }
 }
 
+/// The scenario's plan, or why there is none.
+fn planned(scenario: &Scenario) -> Result<Plan, VizError> {
+    match scenario.plan() {
+        PlanOutcome::Planned(p) => Ok(*p),
+        PlanOutcome::Infeasible(inf) => Err(VizError::NoPlan {
+            scenario: scenario.name.clone(),
+            summary: inf.summary,
+        }),
+    }
+}
+
+/// `n` arm poses evenly in time from the swing's start to the impact (the plan's reference).
+fn swing_poses(arm: &ArmParams, plan: &Plan, n: usize) -> Vec<SwingPose> {
+    let tau = plan.timing.tau;
+    (0..n)
+        .map(|k| {
+            let elapsed = tau * k as f64 / (n - 1) as f64;
+            let (theta, _, _) = swing_state(arm.initial_angles, &plan.timing, elapsed);
+            SwingPose {
+                time: plan.motion_start_time + elapsed,
+                theta,
+            }
+        })
+        .collect()
+}
+
+/// The time between outlines (s) before and after the impact: the user's step for both, else
+/// round steps giving about 8 over the `before` (s) and 5 over the `after` (s).
+fn object_steps(settings: &Fig7Settings, before: f64, after: f64) -> Result<(f64, f64), VizError> {
+    match settings.object_step {
+        Some(s) if s.is_finite() && s > 0.0 => Ok((s, s)),
+        Some(s) => Err(VizError::Settings(format!(
+            "fig7 object_step must be positive, got {s}"
+        ))),
+        None => Ok((round_step(before, 8.0), round_step(after, 5.0))),
+    }
+}
+
+/// The thrown object every `step` (s) from the throw until just before the impact, `before`
+/// (s) later.
+fn incoming_poses(scenario: &Scenario, before: f64, step: f64) -> Vec<ObjectPose> {
+    let g = scenario.problem.gravity;
+    (0..MAX_OUTLINES)
+        .map(|k| k as f64 * step)
+        .take_while(|dt| *dt < before - 0.3 * step)
+        .map(|dt| ObjectPose {
+            time: scenario.throw_time + dt,
+            state: scenario.throw.after(dt, g),
+        })
+        .collect()
+}
+
+/// The batted object (in `state` at `hit_time`, s) every `step` (s) after the impact up to
+/// its closest approach, `after` (s) later.
+fn outgoing_poses(
+    state: &ObjectState,
+    hit_time: f64,
+    after: f64,
+    step: f64,
+    g: f64,
+) -> Vec<ObjectPose> {
+    (1..MAX_OUTLINES)
+        .map(|k| k as f64 * step)
+        .take_while(|dt| *dt <= after + 1e-9)
+        .map(|dt| ObjectPose {
+            time: hit_time + dt,
+            state: state.after(dt, g),
+        })
+        .collect()
+}
+
 impl Figure for Fig7 {
     fn size(&self) -> (u32, u32) {
         (FIG7_WIDTH, self.height)
@@ -279,7 +312,6 @@ impl Figure for Fig7 {
         root: &DrawingArea<DB, Shift>,
         style: &Style,
     ) -> Result<(), VizError> {
-        let plan = &self.plan;
         let area = draw::titled(
             root,
             &format!(
@@ -289,37 +321,63 @@ impl Figure for Fig7 {
             ),
             style,
         )?;
-        let outline_at = |state: &ObjectState| -> Vec<(f64, f64)> {
-            world_outline(&self.shape, state)
-                .into_iter()
-                .map(xy)
-                .collect()
-        };
-        let incoming_path: Vec<(f64, f64)> = self.incoming_path.iter().map(|p| xy(*p)).collect();
-        let outgoing_path: Vec<(f64, f64)> = self.outgoing_path.iter().map(|p| xy(*p)).collect();
         let pts = self.scene_points();
         let entries = self.legend_entries();
         let mut ax = draw::plane_axes(&area, &pts, 0.04, &entries, style)?;
-        let s = *style;
+        self.draw_flight(&mut ax)?;
+        ax.base()?;
+        self.draw_swing(&mut ax)?;
+        self.draw_impact(&mut ax)?;
+        self.label_first_outline(&mut ax)?;
+        let corner = ax.free_corner(&entries, &pts, 10.0)?;
+        draw::legend(&ax.plot_area(), &entries, corner, 10.0, style)?;
+        if self.inset {
+            let opposite = match corner {
+                Corner::UpperLeft => Corner::UpperRight,
+                Corner::UpperRight => Corner::UpperLeft,
+                Corner::LowerLeft => Corner::LowerRight,
+                Corner::LowerRight => Corner::LowerLeft,
+            };
+            self.draw_inset(&ax.plot_area(), opposite, style)?;
+        }
+        Ok(())
+    }
+}
+
+impl Fig7 {
+    /// The object's outline in `state` (m).
+    fn outline_at(&self, state: &ObjectState) -> Vec<(f64, f64)> {
+        world_outline(&self.shape, state)
+            .into_iter()
+            .map(xy)
+            .collect()
+    }
+
+    /// Both centre-of-mass paths and the object's outlines along them, each in its colour.
+    fn draw_flight<DB: DrawingBackend>(&self, ax: &mut draw::Axes<'_, DB>) -> Result<(), VizError> {
+        let s = ax.style;
+        let incoming_path: Vec<(f64, f64)> = self.incoming_path.iter().map(|p| xy(*p)).collect();
+        let outgoing_path: Vec<(f64, f64)> = self.outgoing_path.iter().map(|p| xy(*p)).collect();
         ax.line(&incoming_path, s.stroke(style::INCOMING, 2.5))?;
         ax.line(&outgoing_path, s.stroke(style::OUTGOING, 2.5))?;
-        for o in &self.incoming {
-            let c = style::INCOMING;
-            ax.outline(
-                &outline_at(&o.state),
-                s.stroke(c, 1.3),
-                Some(s.fill(lighten(c, 0.75))),
-            )?;
+        for (poses, c) in [
+            (&self.incoming, style::INCOMING),
+            (&self.outgoing, style::OUTGOING),
+        ] {
+            for o in poses {
+                ax.outline(
+                    &self.outline_at(&o.state),
+                    s.stroke(c, 1.3),
+                    Some(s.fill(lighten(c, 0.75))),
+                )?;
+            }
         }
-        for o in &self.outgoing {
-            let c = style::OUTGOING;
-            ax.outline(
-                &outline_at(&o.state),
-                s.stroke(c, 1.3),
-                Some(s.fill(lighten(c, 0.75))),
-            )?;
-        }
-        ax.base()?;
+        Ok(())
+    }
+
+    /// The arm during the swing, thin and fading towards the impact (the pose at the impact
+    /// is [`Fig7::draw_impact`]'s).
+    fn draw_swing<DB: DrawingBackend>(&self, ax: &mut draw::Axes<'_, DB>) -> Result<(), VizError> {
         let n = self.swing.len();
         for (k, p) in self.swing.iter().enumerate() {
             if k + 1 == n {
@@ -333,42 +391,45 @@ impl Figure for Fig7 {
             };
             ax.arm(&self.arm, p.theta, &look)?;
         }
-        let c = style::INCOMING;
+        Ok(())
+    }
+
+    /// The impact: the object there, the arm in the planned pose, the contact point; and the
+    /// target.
+    fn draw_impact<DB: DrawingBackend>(&self, ax: &mut draw::Axes<'_, DB>) -> Result<(), VizError> {
+        let s = ax.style;
+        let plan = &self.plan;
         ax.outline(
-            &outline_at(&plan.object_at_impact),
+            &self.outline_at(&plan.object_at_impact),
             s.stroke(style::INK, 1.8),
-            Some(s.fill(lighten(c, 0.5))),
+            Some(s.fill(lighten(style::INCOMING, 0.5))),
         )?;
         ax.arm(&self.arm, plan.theta, &ArmLook::default())?;
         ax.marker(xy(plan.contact_point), Marker::Disc, 4.0, style::INK)?;
-        ax.marker(xy(self.target), Marker::Cross, 10.0, style::TARGET)?;
-        if let Some(first) = self.incoming.first() {
-            // Under the first outline: the throws rise from there, so it is free.
-            let bottom = outline_at(&first.state)
-                .into_iter()
-                .map(|p| p.1)
-                .fold(f64::INFINITY, f64::min);
-            ax.text(
-                &format!("t = {:.2} s", first.time),
-                (first.state.position.x, bottom),
-                (0.0, 8.0),
-                Pos::new(HPos::Center, VPos::Top),
-                LEGEND_FONT,
-                style::INK,
-            )?;
-        }
-        let corner = ax.free_corner(&entries, &pts, 10.0)?;
-        draw::legend(&ax.plot_area(), &entries, corner, 10.0, style)?;
-        if self.inset {
-            let opposite = match corner {
-                Corner::UpperLeft => Corner::UpperRight,
-                Corner::UpperRight => Corner::UpperLeft,
-                Corner::LowerLeft => Corner::LowerRight,
-                Corner::LowerRight => Corner::LowerLeft,
-            };
-            self.draw_inset(&ax.plot_area(), opposite, style)?;
-        }
-        Ok(())
+        ax.marker(xy(self.target), Marker::Cross, 10.0, style::TARGET)
+    }
+
+    /// The first outline's time, under it: the throws rise from there, so it is free.
+    fn label_first_outline<DB: DrawingBackend>(
+        &self,
+        ax: &mut draw::Axes<'_, DB>,
+    ) -> Result<(), VizError> {
+        let Some(first) = self.incoming.first() else {
+            return Ok(());
+        };
+        let bottom = self
+            .outline_at(&first.state)
+            .into_iter()
+            .map(|p| p.1)
+            .fold(f64::INFINITY, f64::min);
+        ax.text(
+            &format!("t = {:.2} s", first.time),
+            (first.state.position.x, bottom),
+            (0.0, 8.0),
+            Pos::new(HPos::Center, VPos::Top),
+            LEGEND_FONT,
+            style::INK,
+        )
     }
 }
 

@@ -119,27 +119,35 @@ impl PolicyTrials {
         median(&self.approaches.iter().map(|a| a.miss).collect::<Vec<_>>())
     }
 
+    /// No trial yet, in a column labelled `label`.
+    fn empty(label: String) -> PolicyTrials {
+        PolicyTrials {
+            label,
+            trials: 0,
+            counts: [0; 6],
+            approaches: Vec::new(),
+        }
+    }
+
     /// From the records of a run of `exp` (any order).
     pub fn from_records(
         exp: &Experiment,
         label: &str,
         records: &[TrialRecord],
     ) -> Result<PolicyTrials, VizError> {
-        let mut run = PolicyTrials {
-            label: label.to_string(),
-            trials: 0,
-            counts: [0; 6],
-            approaches: Vec::new(),
-        };
+        let mut run = PolicyTrials::empty(label.to_string());
         for r in records {
             let batted = match (&r.contact, &r.impact, r.arrival_time, r.miss_distance) {
-                (Some(c), Some(i), Some(t), Some(m)) => {
-                    let aero = Aerodynamics {
+                (Some(c), Some(i), Some(t), Some(m)) => Some(Batted {
+                    contact_time: c.time,
+                    after: i.object_after,
+                    arrival_time: t,
+                    miss: m,
+                    aero: Aerodynamics {
                         drag: r.world.drag_coefficient,
                         magnus: r.world.magnus_coefficient,
-                    };
-                    Some((c.time, i.object_after, t, m, aero))
-                }
+                    },
+                }),
                 _ => None,
             };
             run.add(
@@ -162,24 +170,8 @@ impl PolicyTrials {
         label: Option<&str>,
         text: &str,
     ) -> Result<PolicyTrials, VizError> {
-        let mut run = PolicyTrials {
-            label: String::new(),
-            trials: 0,
-            counts: [0; 6],
-            approaches: Vec::new(),
-        };
-        let mut lines = Vec::new();
-        for (k, line) in text.lines().enumerate() {
-            if line.trim().is_empty() {
-                continue;
-            }
-            let v: serde_json::Value = serde_json::from_str(line)
-                .map_err(|e| VizError::Settings(format!("trace line {}: not JSON: {e}", k + 1)))?;
-            lines.push((k + 1, v));
-        }
-        if lines.is_empty() {
-            return Err(VizError::Settings("the trace holds no trial".into()));
-        }
+        let lines = trace_lines(text)?;
+        let mut run = PolicyTrials::empty(String::new());
         for (line_no, v) in &lines {
             let what = format!("trace line {line_no}");
             let bad = |field: &str| VizError::Settings(format!("{what}: bad or missing `{field}`"));
@@ -189,55 +181,12 @@ impl PolicyTrials {
                 .find(|o| o.key() == key)
                 .ok_or_else(|| bad("outcome"))?;
             let index = v["index"].as_u64().ok_or_else(|| bad("index"))?;
-            let batted = if v["miss_distance"].is_null() {
-                None
-            } else {
-                let miss = v["miss_distance"]
-                    .as_f64()
-                    .ok_or_else(|| bad("miss_distance"))?;
-                let arrival = v["arrival_time"]
-                    .as_f64()
-                    .ok_or_else(|| bad("arrival_time"))?;
-                let t_contact = v["contact"]["time"]
-                    .as_f64()
-                    .ok_or_else(|| bad("contact.time"))?;
-                let after: ObjectState =
-                    serde_json::from_value(v["impact"]["object_after"].clone())
-                        .map_err(|_| bad("impact.object_after"))?;
-                // The trial's true air (a trace of the lab world says it; an older trace's
-                // world is the experiment's drag without lift).
-                let w = &v["world"];
-                let aero = match (
-                    w["drag_coefficient"].as_f64(),
-                    w["magnus_coefficient"].as_f64(),
-                ) {
-                    (Some(drag), Some(magnus)) => Aerodynamics { drag, magnus },
-                    _ => Aerodynamics::from(exp.drag),
-                };
-                // A trace flown with air drag does not belong to a drag-free experiment, nor
-                // the other way round.
-                if (aero.drag > 0.0) != (exp.drag.coefficient > 0.0) {
-                    return Err(VizError::Settings(format!(
-                        "{what}: the trace's drag k = {} 1/m does not match the experiment's \
-                         k = {} 1/m (the flight recomputed would differ): give the scenario and \
-                         --drag of the run",
-                        aero.drag, exp.drag.coefficient
-                    )));
-                }
-                Some((t_contact, after, arrival, miss, aero))
-            };
+            let batted = Batted::from_trace_line(exp, v, &what)?;
             run.add(exp, index, outcome, batted, &what)?;
         }
         run.label = match label {
             Some(l) => l.to_string(),
-            None => lines[0].1["policy"]
-                .as_str()
-                .map(str::to_string)
-                .unwrap_or_else(|| {
-                    infer_policy(lines.iter().map(|(_, v)| v))
-                        .name()
-                        .to_string()
-                }),
+            None => trace_label(&lines),
         };
         run.approaches.sort_by_key(|a| a.index);
         Ok(run)
@@ -250,7 +199,7 @@ impl PolicyTrials {
         exp: &Experiment,
         index: u64,
         outcome: Outcome,
-        batted: Option<(f64, ObjectState, f64, f64, Aerodynamics)>,
+        batted: Option<Batted>,
         what: &str,
     ) -> Result<(), VizError> {
         self.trials += 1;
@@ -268,14 +217,16 @@ impl PolicyTrials {
                 if is_batted { "without" } else { "with" }
             )));
         }
-        if let Some((t_contact, after, arrival, miss, aero)) = batted {
+        if let Some(b) = batted {
+            let miss = b.miss;
             if classify(Happening::Batted(miss)) != outcome {
                 return Err(VizError::Settings(format!(
                     "{what}: outcome `{}` disagrees with the miss distance {miss} m",
                     outcome.key()
                 )));
             }
-            let point = closest_approach_point(exp, aero, t_contact, &after, arrival);
+            let point =
+                closest_approach_point(exp, b.aero, b.contact_time, &b.after, b.arrival_time);
             let target = exp.problem.target;
             let recomputed = (point - target).norm();
             if !(recomputed - miss).abs().le(&MISS_AGREEMENT) {
@@ -295,6 +246,107 @@ impl PolicyTrials {
         }
         Ok(())
     }
+}
+
+/// What a record says of a batted throw, enough to recompute where it went.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Batted {
+    /// When the bat struck (s).
+    contact_time: f64,
+    /// The object's state just after the impact.
+    after: ObjectState,
+    /// When the closest approach to the target happens (s).
+    arrival_time: f64,
+    /// The recorded miss distance (m).
+    miss: f64,
+    /// The trial's true air.
+    aero: Aerodynamics,
+}
+
+impl Batted {
+    /// The batted throw of trace line `v` (`what` names it in errors); `None` without a miss
+    /// distance. A trace flown with air drag does not belong to a drag-free experiment, nor
+    /// the other way round.
+    fn from_trace_line(
+        exp: &Experiment,
+        v: &serde_json::Value,
+        what: &str,
+    ) -> Result<Option<Batted>, VizError> {
+        if v["miss_distance"].is_null() {
+            return Ok(None);
+        }
+        let bad = |field: &str| VizError::Settings(format!("{what}: bad or missing `{field}`"));
+        let miss = v["miss_distance"]
+            .as_f64()
+            .ok_or_else(|| bad("miss_distance"))?;
+        let arrival_time = v["arrival_time"]
+            .as_f64()
+            .ok_or_else(|| bad("arrival_time"))?;
+        let contact_time = v["contact"]["time"]
+            .as_f64()
+            .ok_or_else(|| bad("contact.time"))?;
+        let after: ObjectState = serde_json::from_value(v["impact"]["object_after"].clone())
+            .map_err(|_| bad("impact.object_after"))?;
+        let aero = trace_aero(exp, &v["world"]);
+        if (aero.drag > 0.0) != (exp.drag.coefficient > 0.0) {
+            return Err(VizError::Settings(format!(
+                "{what}: the trace's drag k = {} 1/m does not match the experiment's \
+                 k = {} 1/m (the flight recomputed would differ): give the scenario and \
+                 --drag of the run",
+                aero.drag, exp.drag.coefficient
+            )));
+        }
+        Ok(Some(Batted {
+            contact_time,
+            after,
+            arrival_time,
+            miss,
+            aero,
+        }))
+    }
+}
+
+/// The trial's true air from a trace line's `world` (a trace of the lab world says it; an
+/// older trace's world is the experiment's drag without lift).
+fn trace_aero(exp: &Experiment, w: &serde_json::Value) -> Aerodynamics {
+    match (
+        w["drag_coefficient"].as_f64(),
+        w["magnus_coefficient"].as_f64(),
+    ) {
+        (Some(drag), Some(magnus)) => Aerodynamics { drag, magnus },
+        _ => Aerodynamics::from(exp.drag),
+    }
+}
+
+/// A trace's non-blank lines, parsed, with their line numbers (from 1); an error for a line
+/// that is not JSON or a trace without any.
+fn trace_lines(text: &str) -> Result<Vec<(usize, serde_json::Value)>, VizError> {
+    let mut lines = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let v: serde_json::Value = serde_json::from_str(line)
+            .map_err(|e| VizError::Settings(format!("trace line {}: not JSON: {e}", k + 1)))?;
+        lines.push((k + 1, v));
+    }
+    if lines.is_empty() {
+        return Err(VizError::Settings("the trace holds no trial".into()));
+    }
+    Ok(lines)
+}
+
+/// The column's label of an unlabelled trace: its first line's `policy`, else the policy
+/// [`infer_policy`] reads from all its lines.
+fn trace_label(lines: &[(usize, serde_json::Value)]) -> String {
+    lines[0].1["policy"]
+        .as_str()
+        .map(str::to_string)
+        .unwrap_or_else(|| {
+            infer_policy(lines.iter().map(|(_, v)| v))
+                .name()
+                .to_string()
+        })
 }
 
 /// The policy a trace (which does not name it) was most likely run with: `perfect` plans
@@ -558,7 +610,15 @@ fn fmt_m(v: f64) -> String {
     draw::format_number(v, if v < 1.0 { 3 } else { 2 })
 }
 
+/// The Table II circles and lines: success within 0.1 m, close within 0.3 m, with their labels.
+const TABLE_II_RADII: [(f64, &str); 2] = [(SUCCESS_DISTANCE, "0.1 m"), (CLOSE_DISTANCE, "0.3 m")];
+
+/// The batted outcomes in drawing order: the worse ones on top.
+const BATTED_OUTCOMES: [Outcome; 3] = [Outcome::Success, Outcome::Close, Outcome::MissedTarget];
+
 impl TrialsFigure {
+    /// Panel (letter) of column `k`: every batted throw's closest-approach point around the
+    /// target, with the Table II circles and a legend of the counts.
     fn draw_scatter<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
@@ -567,29 +627,7 @@ impl TrialsFigure {
         style: &Style,
     ) -> Result<(), VizError> {
         let run = &self.runs[k];
-        let s = *style;
-        let title = format!(
-            "({letter}) {}: {} batted of {} planned ({} throws)",
-            run.label,
-            run.approaches.len(),
-            run.planned(),
-            run.trials
-        );
-        let area = draw::titled(area, &title, style)?;
-        let (note, area) = area.split_vertically(s.px(LEGEND_FONT * 1.5));
-        let (nw, nh) = note.dim_in_pixel();
-        note.draw(&Text::new(
-            format!(
-                "missed object {}, no plan {}, never in reach {}",
-                run.count(Outcome::MissedObject),
-                run.count(Outcome::NoPlan),
-                run.count(Outcome::OutOfReach)
-            ),
-            (nw as i32 / 2, nh as i32 / 2),
-            s.font(LEGEND_FONT)
-                .color(&style::QUIET)
-                .pos(Pos::new(HPos::Center, VPos::Center)),
-        ))?;
+        let area = scatter_header(area, run, letter, style)?;
         let t = xy(self.target);
         let r = self.view_radius;
         let bounds = Bounds {
@@ -605,72 +643,11 @@ impl TrialsFigure {
         };
         let mut ax = draw::axes(&area, bounds, &spec, style)?;
         let shown = ax.bounds;
-        let mut labels = Vec::new();
-        // The Table II circles, labelled on their upper right.
-        for (radius, label) in [(SUCCESS_DISTANCE, "0.1 m"), (CLOSE_DISTANCE, "0.3 m")] {
-            let ring: Vec<(f64, f64)> = (0..=128)
-                .map(|i| {
-                    let a = std::f64::consts::TAU * i as f64 / 128.0;
-                    (t.0 + radius * a.cos(), t.1 + radius * a.sin())
-                })
-                .collect();
-            ax.dashed(&ring, s.stroke(style::INK, 1.6), 8.0, 5.0)?;
-            // Lower right: the throws that fall short (drag) gather lower left.
-            let at = (
-                t.0 + radius * LABEL_ANGLE.cos(),
-                t.1 + radius * LABEL_ANGLE.sin(),
-            );
-            ax.text(
-                label,
-                at,
-                (5.0, 3.0),
-                Pos::new(HPos::Left, VPos::Top),
-                LEGEND_FONT,
-                style::INK,
-            )?;
-            labels.push(at);
-        }
-        // The throws, the worse outcomes on top; those beyond the view at its edge, hollow.
-        let mut beyond = 0;
-        let order = [Outcome::Success, Outcome::Close, Outcome::MissedTarget];
-        for o in order {
-            for a in run.approaches.iter().filter(|a| a.outcome == o) {
-                let p = xy(a.point);
-                let c = outcome_color(o);
-                if shown.contains(p) {
-                    ax.chart.plotting_area().draw(&Circle::new(
-                        p,
-                        s.px(4.5).max(1),
-                        s.fill_alpha(c, 0.75),
-                    ))?;
-                } else {
-                    beyond += 1;
-                    let edge = clamp_to_box(t, p, &shown);
-                    ax.chart.plotting_area().draw(&Circle::new(
-                        edge,
-                        s.px(5.0).max(1),
-                        s.stroke(c, 2.0),
-                    ))?;
-                }
-            }
-        }
+        let labels = draw_table_circles(&mut ax, t, style)?;
+        let beyond = draw_approaches(&mut ax, run, t, &shown, style)?;
         ax.marker(t, Marker::Cross, 11.0, style::INK)?;
-        let mut entries = vec![LegendEntry::new(
-            Glyph::Marker(Marker::Cross, style::INK, 8.0),
-            "target",
-        )];
-        for o in order.iter().rev() {
-            entries.push(LegendEntry::new(
-                Glyph::Marker(Marker::Disc, outcome_color(*o), 5.0),
-                format!("{}: {}", o.label(), run.count(*o)),
-            ));
-        }
-        if beyond > 0 {
-            entries.push(LegendEntry::new(
-                Glyph::Marker(Marker::Ring, style::QUIET, 5.0),
-                format!("beyond the view, at its edge: {beyond}"),
-            ));
-        }
+        let entries = scatter_legend(run, beyond);
+        // The legend avoids the points (those beyond at the edge), the labels and the target.
         let mut pts: Vec<(f64, f64)> = run
             .approaches
             .iter()
@@ -681,6 +658,8 @@ impl TrialsFigure {
         ax.legend_avoiding(&entries, &pts)
     }
 
+    /// Histogram of column `k`'s miss distances on a count axis up to `ymax`, over the Table II
+    /// bands, with the last bar's overflow noted.
     fn draw_histogram<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
@@ -689,22 +668,8 @@ impl TrialsFigure {
         style: &Style,
     ) -> Result<(), VizError> {
         let run = &self.runs[k];
-        let s = *style;
-        let counts = self.histogram(run);
         let color = self.policy_color(k);
-        let label = match run.median_miss() {
-            Some(m) => format!(
-                "{}: {} batted, median miss {} m",
-                run.label,
-                run.approaches.len(),
-                fmt_m(m)
-            ),
-            None => format!("{}: no throw batted", run.label),
-        };
-        let entries = vec![LegendEntry::new(
-            Glyph::Patch(lighten(color, 0.25), color),
-            label,
-        )];
+        let entries = histogram_legend(run, color);
         let top = (ymax.max(1) as f64) * 1.08;
         let spec = AxesSpec {
             x_desc: "miss distance (m)",
@@ -721,8 +686,43 @@ impl TrialsFigure {
         };
         let mut ax = draw::axes(area, bounds, &spec, style)?;
         let y1 = ax.bounds.y1;
-        // Table II's bands behind the bars.
         let plot = ax.chart.plotting_area().clone();
+        self.draw_bands(&plot, y1, style)?;
+        self.draw_bars(&plot, &self.histogram(run), color, style)?;
+        for (x, label) in TABLE_II_RADII {
+            ax.dashed(
+                &[(x, 0.0), (x, y1)],
+                style.stroke(style::INK, 1.6),
+                8.0,
+                5.0,
+            )?;
+            ax.text(
+                label,
+                (x, y1 * 0.62),
+                (5.0, 0.0),
+                Pos::new(HPos::Left, VPos::Center),
+                LEGEND_FONT,
+                style::INK,
+            )?;
+        }
+        self.note_overflow(&mut ax, run, y1)?;
+        draw::legend(
+            &ax.plot_area(),
+            &entries,
+            draw::Corner::UpperRight,
+            10.0,
+            style,
+        )
+    }
+
+    /// Table II's bands behind the bars: success (< 0.1 m) and close (< 0.3 m), up to `y1`.
+    fn draw_bands<DB: DrawingBackend>(
+        &self,
+        plot: &draw::PlotArea<DB>,
+        y1: f64,
+        style: &Style,
+    ) -> Result<(), VizError> {
+        let s = *style;
         plot.draw(&Rectangle::new(
             [(0.0, 0.0), (SUCCESS_DISTANCE, y1)],
             s.fill_alpha(SUCCESS, 0.08),
@@ -734,6 +734,18 @@ impl TrialsFigure {
             ],
             s.fill_alpha(CLOSE, 0.08),
         ))?;
+        Ok(())
+    }
+
+    /// The histogram's non-empty bars of `counts`, filled light in `color` and edged in it.
+    fn draw_bars<DB: DrawingBackend>(
+        &self,
+        plot: &draw::PlotArea<DB>,
+        counts: &[usize],
+        color: RGBColor,
+        style: &Style,
+    ) -> Result<(), VizError> {
+        let s = *style;
         let w = self.bin_width;
         for (i, c) in counts.iter().enumerate() {
             if *c == 0 {
@@ -744,17 +756,16 @@ impl TrialsFigure {
             plot.draw(&Rectangle::new(bar, s.fill(lighten(color, 0.25))))?;
             plot.draw(&Rectangle::new(bar, s.stroke(color, 1.0)))?;
         }
-        for (x, label) in [(SUCCESS_DISTANCE, "0.1 m"), (CLOSE_DISTANCE, "0.3 m")] {
-            ax.dashed(&[(x, 0.0), (x, y1)], s.stroke(style::INK, 1.6), 8.0, 5.0)?;
-            ax.text(
-                label,
-                (x, y1 * 0.62),
-                (5.0, 0.0),
-                Pos::new(HPos::Left, VPos::Center),
-                LEGEND_FONT,
-                style::INK,
-            )?;
-        }
+        Ok(())
+    }
+
+    /// How many misses the last bar holds at or beyond the histogram's range, when any.
+    fn note_overflow<DB: DrawingBackend>(
+        &self,
+        ax: &mut draw::Axes<'_, DB>,
+        run: &PolicyTrials,
+        y1: f64,
+    ) -> Result<(), VizError> {
         let over = run
             .approaches
             .iter()
@@ -770,14 +781,150 @@ impl TrialsFigure {
                 style::INK,
             )?;
         }
-        draw::legend(
-            &ax.plot_area(),
-            &entries,
-            draw::Corner::UpperRight,
-            10.0,
-            style,
-        )
+        Ok(())
     }
+}
+
+/// The scatter panel's title and its note of the unbatted throws; returns the area below.
+fn scatter_header<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    run: &PolicyTrials,
+    letter: char,
+    style: &Style,
+) -> Result<DrawingArea<DB, Shift>, VizError> {
+    let s = *style;
+    let title = format!(
+        "({letter}) {}: {} batted of {} planned ({} throws)",
+        run.label,
+        run.approaches.len(),
+        run.planned(),
+        run.trials
+    );
+    let area = draw::titled(area, &title, style)?;
+    let (note, area) = area.split_vertically(s.px(LEGEND_FONT * 1.5));
+    let (nw, nh) = note.dim_in_pixel();
+    note.draw(&Text::new(
+        format!(
+            "missed object {}, no plan {}, never in reach {}",
+            run.count(Outcome::MissedObject),
+            run.count(Outcome::NoPlan),
+            run.count(Outcome::OutOfReach)
+        ),
+        (nw as i32 / 2, nh as i32 / 2),
+        s.font(LEGEND_FONT)
+            .color(&style::QUIET)
+            .pos(Pos::new(HPos::Center, VPos::Center)),
+    ))?;
+    Ok(area)
+}
+
+/// The Table II circles about the target `t` (m), dashed, labelled on their lower right;
+/// returns where the labels are (m).
+fn draw_table_circles<DB: DrawingBackend>(
+    ax: &mut draw::Axes<'_, DB>,
+    t: (f64, f64),
+    style: &Style,
+) -> Result<Vec<(f64, f64)>, VizError> {
+    let mut labels = Vec::new();
+    for (radius, label) in TABLE_II_RADII {
+        let ring: Vec<(f64, f64)> = (0..=128)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / 128.0;
+                (t.0 + radius * a.cos(), t.1 + radius * a.sin())
+            })
+            .collect();
+        ax.dashed(&ring, style.stroke(style::INK, 1.6), 8.0, 5.0)?;
+        // Lower right: the throws that fall short (drag) gather lower left.
+        let at = (
+            t.0 + radius * LABEL_ANGLE.cos(),
+            t.1 + radius * LABEL_ANGLE.sin(),
+        );
+        ax.text(
+            label,
+            at,
+            (5.0, 3.0),
+            Pos::new(HPos::Left, VPos::Top),
+            LEGEND_FONT,
+            style::INK,
+        )?;
+        labels.push(at);
+    }
+    Ok(labels)
+}
+
+/// The batted throws' closest-approach points, coloured by outcome, the worse on top; those
+/// beyond the view `shown` drawn hollow at its edge on the ray from the target `t`. Returns
+/// how many were beyond.
+fn draw_approaches<DB: DrawingBackend>(
+    ax: &mut draw::Axes<'_, DB>,
+    run: &PolicyTrials,
+    t: (f64, f64),
+    shown: &Bounds,
+    style: &Style,
+) -> Result<usize, VizError> {
+    let s = *style;
+    let mut beyond = 0;
+    for o in BATTED_OUTCOMES {
+        for a in run.approaches.iter().filter(|a| a.outcome == o) {
+            let p = xy(a.point);
+            let c = outcome_color(o);
+            if shown.contains(p) {
+                ax.chart.plotting_area().draw(&Circle::new(
+                    p,
+                    s.px(4.5).max(1),
+                    s.fill_alpha(c, 0.75),
+                ))?;
+            } else {
+                beyond += 1;
+                let edge = clamp_to_box(t, p, shown);
+                ax.chart.plotting_area().draw(&Circle::new(
+                    edge,
+                    s.px(5.0).max(1),
+                    s.stroke(c, 2.0),
+                ))?;
+            }
+        }
+    }
+    Ok(beyond)
+}
+
+/// The scatter's legend: the target, each batted outcome's count (best first) and, when any,
+/// the throws drawn at the edge.
+fn scatter_legend(run: &PolicyTrials, beyond: usize) -> Vec<LegendEntry> {
+    let mut entries = vec![LegendEntry::new(
+        Glyph::Marker(Marker::Cross, style::INK, 8.0),
+        "target",
+    )];
+    for o in BATTED_OUTCOMES.iter().rev() {
+        entries.push(LegendEntry::new(
+            Glyph::Marker(Marker::Disc, outcome_color(*o), 5.0),
+            format!("{}: {}", o.label(), run.count(*o)),
+        ));
+    }
+    if beyond > 0 {
+        entries.push(LegendEntry::new(
+            Glyph::Marker(Marker::Ring, style::QUIET, 5.0),
+            format!("beyond the view, at its edge: {beyond}"),
+        ));
+    }
+    entries
+}
+
+/// The histogram's legend: the run's batted count and median miss in its colour.
+fn histogram_legend(run: &PolicyTrials, color: RGBColor) -> Vec<LegendEntry> {
+    let label = match run.median_miss() {
+        Some(m) => format!(
+            "{}: {} batted, median miss {} m",
+            run.label,
+            run.approaches.len(),
+            fmt_m(m)
+        ),
+        None => format!("{}: no throw batted", run.label),
+    };
+    vec![LegendEntry::new(
+        Glyph::Patch(lighten(color, 0.25), color),
+        label,
+    )]
 }
 
 /// The point where the ray from `c` (inside `b`) towards `p` leaves `b`.
