@@ -1293,7 +1293,7 @@ impl ForecastInput {
             self.hit_time,
             self.aero,
         )?;
-        let forecast = |p: &Problem| crate::uncertainty::forecast(p, plan, &uncertainty);
+        let forecast = |p: &Problem| crate::uncertainty::forecast_of_trial(p, plan, &uncertainty);
         if problem.arm.initial_angles == self.initial_angles {
             forecast(problem)
         } else {

@@ -38,6 +38,20 @@ pub const NODES: [(f64, f64); 9] = [
     (4.512745863399783, 2.2345844007746607e-05),
 ];
 
+/// Nodes lighter than this (the outermost pair, `z = ±4.51`, weight 2.2e-5 each) are not
+/// evaluated and count as neither hitting nor succeeding: a node adds `w · p` with `p ∈ [0, 1]`
+/// to each probability, so leaving the pair out lowers the success and hit probabilities by at
+/// most 4.5e-5, a twentieth of what 10⁶ throws resolve (1e-3), and saves two of the nine
+/// dual-number flights. (Over 200 hexagon `paper` throws: success moved by at most 1.4e-5.)
+const NEGLIGIBLE_NODE_WEIGHT: f64 = 1e-4;
+
+/// Nodes lighter than this (`|z| ≥ 2.08`, weights 0.050 and below, 0.105 together) have their
+/// probabilities integrated at [`Accuracy::Search`] under [`NodeRule::ByWeight`]: each node's
+/// error is weighted by `w`, so 1e-5 at weight 0.105 adds about 1e-6 to the total, and the
+/// nested bat integral is the forecast's largest cost. (Over 200 hexagon `paper` throws: success
+/// moved by at most 3.5e-6 from the all-[`Accuracy::Report`] quadrature.)
+const SEARCH_NODE_WEIGHT: f64 = 0.1;
+
 /// Outputs `(m_x, m_y, a)` at a perturbation and their Jacobian there ([`linearise_at`]).
 pub type Linearisation = (SVector<f64, 3>, SMatrix<f64, 3, SOURCES>);
 
@@ -70,20 +84,31 @@ fn support_vertex(vertices: &[Vec2], plan: &Plan, delta: f64) -> Option<Vec2> {
     })
 }
 
+/// How the nodes of [`NODES`] are integrated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodeRule {
+    /// Every node, each to the forecast's accuracy (a reported plan's forecast, `batting plan`).
+    Every,
+    /// Nodes below [`NEGLIGIBLE_NODE_WEIGHT`] left out, those below [`SEARCH_NODE_WEIGHT`] at
+    /// [`Accuracy::Search`]: the probabilities within 5e-5 of [`NodeRule::Every`]'s (tested),
+    /// for the forecasts of simulated trials, summarised over hundreds of throws.
+    ByWeight,
+}
+
 /// The forecast over the object's angle for a plan whose contact is fixed in the body (a
 /// polygon's), with the sources' covariance `sigma`. `None` when the contact follows the
 /// bat's normal (an ellipse: its landing is smooth in the angle), or the angle is certain.
 /// `at_zero` is [`linearise`](super::linearise)`(model)`, the caller's linearisation at no
 /// perturbation: the node `z = 0` is that same linearisation (the planned vertex, `x0 = 0`), so
-/// it is not flown again.
+/// it is not flown again. The nodes are integrated by `rule`.
 pub fn integrate_angle(
     problem: &Problem,
     plan: &Plan,
-    model: &ForwardModel,
-    at_zero: &Linearisation,
+    (model, at_zero): (&ForwardModel, &Linearisation),
     sigma: &SMatrix<f64, SOURCES, SOURCES>,
     radius: f64,
     accuracy: Accuracy,
+    rule: NodeRule,
 ) -> Option<AngleMixture> {
     let var = sigma[(ANGLE, ANGLE)];
     let corners = vertices(problem);
@@ -95,6 +120,10 @@ pub fn integrate_angle(
     let (mut success, mut hit, mut weight) = (0.0, 0.0, 0.0);
     let mut moments = (Vec2::zeros(), Matrix2::<f64>::zeros());
     for (z, w) in NODES {
+        let by_weight = rule == NodeRule::ByWeight;
+        if by_weight && w < NEGLIGIBLE_NODE_WEIGHT {
+            continue; // counted as neither hitting nor succeeding: at most `w` off (see there)
+        }
         let delta = z * var.sqrt();
         let x0: [f64; SOURCES] = std::array::from_fn(|k| column[k] * delta / var);
         let mut at = model.clone();
@@ -110,7 +139,12 @@ pub fn integrate_angle(
         };
         let cov3 = jac * conditional * jac.transpose();
         let cov3 = (cov3 + cov3.transpose()) * 0.5;
-        let (p, h) = outcome_probabilities(&mean, &cov3, &problem.arm, radius, accuracy);
+        let node_accuracy = if by_weight && w < SEARCH_NODE_WEIGHT {
+            Accuracy::Search
+        } else {
+            accuracy
+        };
+        let (p, h) = outcome_probabilities(&mean, &cov3, &problem.arm, radius, node_accuracy);
         success += w * p;
         hit += w * h;
         weight += w;
@@ -131,7 +165,60 @@ pub fn integrate_angle(
 
 #[cfg(test)]
 mod tests {
-    use super::NODES;
+    use super::{integrate_angle, NodeRule, NEGLIGIBLE_NODE_WEIGHT, NODES, SEARCH_NODE_WEIGHT};
+    use crate::planner::PlanOutcome;
+    use crate::scenario::Scenario;
+    use crate::uncertainty::{forward_model, linearise, Accuracy, Uncertainty};
+
+    #[test]
+    fn the_weighted_node_rule_is_within_its_bound_of_every_node_at_full_accuracy() {
+        // The lab's hexagon with the EKF's angle and spin uncertainty at the hit (as in the
+        // uncertainty tests): the left-out outer pair can only lower a probability, by at
+        // most its weight; the light nodes at the search tolerance move it by about
+        // weight × 1e-5. Both together stay within 2 × 2.2e-5 + 1e-5 of every node at
+        // `Report`.
+        let s = Scenario::builtin("hexagon").unwrap();
+        let PlanOutcome::Planned(plan) = s.plan() else {
+            panic!("the hexagon scenario plans");
+        };
+        let left_out: f64 = NODES
+            .iter()
+            .map(|(_, w)| w)
+            .filter(|w| **w < NEGLIGIBLE_NODE_WEIGHT)
+            .sum();
+        let searched: f64 = NODES
+            .iter()
+            .map(|(_, w)| w)
+            .filter(|w| **w < SEARCH_NODE_WEIGHT)
+            .sum();
+        assert!(left_out < 5e-5 && searched < 0.11, "{left_out} {searched}");
+        for (angle_std, spin_std, rho) in [(0.12, 0.28, 0.9), (0.05, 0.3, 0.5), (0.3, 0.5, 0.95)] {
+            let mut u = Uncertainty::default();
+            u.object_covariance[(4, 4)] = angle_std * angle_std;
+            u.object_covariance[(5, 5)] = spin_std * spin_std;
+            u.object_covariance[(4, 5)] = rho * angle_std * spin_std;
+            u.object_covariance[(5, 4)] = rho * angle_std * spin_std;
+            let model = forward_model(&s.problem, &plan, &u.belief);
+            let at_zero = linearise(&model).unwrap();
+            let sigma = u.source_covariance();
+            let (r, report) = (u.success_radius, Accuracy::Report);
+            let at = (&model, &at_zero);
+            let every = integrate_angle(&s.problem, &plan, at, &sigma, r, report, NodeRule::Every);
+            let weighted =
+                integrate_angle(&s.problem, &plan, at, &sigma, r, report, NodeRule::ByWeight);
+            let (every, weighted) = (every.unwrap(), weighted.unwrap());
+            for (full, cut) in [
+                (every.success_probability, weighted.success_probability),
+                (every.hit_probability, weighted.hit_probability),
+            ] {
+                println!("angle std {angle_std}: every node {full:.8}, weighted {cut:.8}");
+                assert!(
+                    cut <= full + 1e-5 && cut >= full - left_out - 1e-5,
+                    "angle std {angle_std}: every node {full}, weighted {cut}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn nodes_integrate_the_normal_moments() {

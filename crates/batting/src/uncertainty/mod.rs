@@ -40,6 +40,7 @@ use crate::estimate::Covariance;
 use crate::math::Vec2;
 use crate::planner::{Plan, Problem};
 use crate::shapes::Patch;
+use angle::NodeRule;
 use forward::{BodyContact, ForwardModel};
 use nalgebra::{Matrix2, SMatrix, SVector};
 use num_dual::DualSVec64;
@@ -560,6 +561,34 @@ pub fn forecast_with(
     uncertainty: &Uncertainty,
     accuracy: Accuracy,
 ) -> Option<Forecast> {
+    forecast_by(problem, plan, uncertainty, accuracy, NodeRule::Every)
+}
+
+/// [`forecast`] of a simulated trial's executed plan (`batting::robot`'s loop): a polygon's
+/// angle quadrature by [`NodeRule::ByWeight`], its probabilities within 5e-5 of
+/// [`forecast`]'s (README "Trials throughput"); an ellipse's forecast is [`forecast`]'s.
+pub fn forecast_of_trial(
+    problem: &Problem,
+    plan: &Plan,
+    uncertainty: &Uncertainty,
+) -> Option<Forecast> {
+    forecast_by(
+        problem,
+        plan,
+        uncertainty,
+        Accuracy::Report,
+        NodeRule::ByWeight,
+    )
+}
+
+/// [`forecast_with`] with a polygon's angle quadrature by `rule`.
+fn forecast_by(
+    problem: &Problem,
+    plan: &Plan,
+    uncertainty: &Uncertainty,
+    accuracy: Accuracy,
+    rule: NodeRule,
+) -> Option<Forecast> {
     let model = forward_model(problem, plan, &uncertainty.belief);
     let at_zero = linearise(&model)?;
     let (mean, jac) = at_zero;
@@ -568,18 +597,25 @@ pub fn forecast_with(
     let cov3 = (cov3 + cov3.transpose()) * 0.5;
     let r = uncertainty.success_radius;
     let (a_mean, a_std) = (mean[2], cov3[(2, 2)].max(0.0).sqrt());
-    let (success_probability, hit_probability, landing_covariance) =
-        match angle::integrate_angle(problem, plan, &model, &at_zero, &sigma, r, accuracy) {
-            Some(mix) => (
-                mix.success_probability,
-                mix.hit_probability,
-                mix.landing_covariance,
-            ),
-            None => {
-                let (p, h) = outcome_probabilities(&mean, &cov3, &problem.arm, r, accuracy);
-                (p, h, cov3.fixed_view::<2, 2>(0, 0).into_owned())
-            }
-        };
+    let (success_probability, hit_probability, landing_covariance) = match angle::integrate_angle(
+        problem,
+        plan,
+        (&model, &at_zero),
+        &sigma,
+        r,
+        accuracy,
+        rule,
+    ) {
+        Some(mix) => (
+            mix.success_probability,
+            mix.hit_probability,
+            mix.landing_covariance,
+        ),
+        None => {
+            let (p, h) = outcome_probabilities(&mean, &cov3, &problem.arm, r, accuracy);
+            (p, h, cov3.fixed_view::<2, 2>(0, 0).into_owned())
+        }
+    };
     let mut variance_by_source = [0.0; SOURCES];
     for (k, v) in variance_by_source.iter_mut().enumerate() {
         *v = (jac[(0, k)].powi(2) + jac[(1, k)].powi(2)) * sigma[(k, k)];
