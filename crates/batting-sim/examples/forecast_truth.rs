@@ -14,7 +14,8 @@
 //! - `FT_CONDITIONAL=1`: `conditional`, the success share with each group of sources held at
 //!   its realised value and the others drawn conditional on it ([`conditional_success`]);
 //!   `FT_CONDITIONAL=loo`: the other way round (the group drawn, every other source held);
-//!   `FT_MAX_P=P`: only for plans forecast below `P`.
+//!   `FT_MAX_P=P`: only for plans forecast below `P`;
+//! - `FT_DRAWS=N`: draws of the per-trial Monte Carlo (default [`DRAWS`]).
 
 use batting::scenario::Scenario;
 use batting::uncertainty::{forward_model, Source, SOURCES};
@@ -173,7 +174,11 @@ fn main() {
         let good = |l: Option<batting::uncertainty::forward::Landing<f64>>| {
             l.is_some_and(|l| l.succeeds(arm, used.success_radius))
         };
-        for _ in 0..DRAWS {
+        let draws: usize = std::env::var("FT_DRAWS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(DRAWS);
+        for _ in 0..draws {
             let zv =
                 nalgebra::SVector::<f64, SOURCES>::from_fn(|_, _| StandardNormal.sample(&mut rng));
             let y = l * zv;
@@ -188,7 +193,7 @@ fn main() {
                 }
                 _ => false,
             };
-            let drawn = m.landing(&y);
+            let drawn = m.landing_with_ends(&y);
             if std::env::var_os("FT_SAMPLES").is_some() {
                 let round = |v: f64| (v * 1e4).round() / 1e4;
                 samples.push(json!([
@@ -214,13 +219,27 @@ fn main() {
         let conditional = if std::env::var_os("FT_CONDITIONAL").is_some()
             && exec.success_probability.unwrap_or(0.0) < max_p
         {
-            let turned = |y: &[f64; SOURCES]| good(turned_model(y).0.landing(y));
+            let turned = |y: &[f64; SOURCES]| good(turned_model(y).0.landing_with_ends(y));
             let leave_one_out = std::env::var("FT_CONDITIONAL").is_ok_and(|v| v == "loo");
             conditional_success(&sigma, &x, index, &turned, leave_one_out)
         } else {
             serde_json::Value::Null
         };
         let names: Vec<&str> = Source::ALL.iter().map(|s| s.key()).collect();
+        // The forward model at the realised perturbation with the turned polygon's vertex and
+        // the bat's ends: the contact the forecast now models.
+        let with_ends = turned_model(&x).0.landing_with_ends(&x);
+        let end_edge = model.landing(&x).and_then(|l| {
+            let end =
+                batting::uncertainty::forward::BatEnd::past(&exp.problem.arm, l.bat_distance)?;
+            match turned_model(&x).0.end_contact(&x, end)? {
+                batting::uncertainty::forward::BodyContact::Edge { outward, .. } => {
+                    let n = batting::math::rotation(p.object_at_impact.angle + x[4]) * -outward;
+                    Some(p.contact_normal.perp(&n).asin())
+                }
+                _ => None,
+            }
+        });
         println!(
             "{}",
             json!({
@@ -229,14 +248,17 @@ fn main() {
                 "conditional": conditional,
                 "samples": samples,
                 "object_cov": (0..6).map(|i| (0..6).map(|j| fc.object_covariance[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-                "p_mc": hits as f64 / DRAWS as f64,
-                "p_mc_fixed": fixed_hits as f64 / DRAWS as f64,
-                "mc_switched": switched as f64 / DRAWS as f64,
-                "mc_switched_hits": switched_hits as f64 / DRAWS as f64,
+                "p_mc": hits as f64 / draws as f64,
+                "p_mc_fixed": fixed_hits as f64 / draws as f64,
+                "mc_switched": switched as f64 / draws as f64,
+                "mc_switched_hits": switched_hits as f64 / draws as f64,
                 "landing": [landing.x, landing.y],
                 "mean": [fc.mean_miss.x, fc.mean_miss.y],
                 "linear": linear,
                 "nonlinear": at(&x),
+                "nonlinear_ends": with_ends.map(|l| [l.miss.x, l.miss.y]),
+                "model_end": with_ends.map(|l| format!("{:?}", l.end)),
+                "model_end_normal_turn": end_edge,
                 "groups": by_group,
                 "x": x.to_vec(),
                 "jacobian": [(0..SOURCES).map(|k| fc.jacobian[(0, k)]).collect::<Vec<_>>(), (0..SOURCES).map(|k| fc.jacobian[(1, k)]).collect::<Vec<_>>()],

@@ -146,11 +146,14 @@ fn success_probability_matches_a_monte_carlo_of_the_nonlinear_model() {
         let mut hits = 0usize;
         let mut misses = Vec::new();
         for x in draws(&u, N, 7) {
-            let Some(l) = model.landing(&x) else {
-                continue;
-            };
-            misses.push([l.miss.x, l.miss.y]);
-            if l.succeeds(arm, u.success_radius) {
+            // The landing covariance is the face contact's, wherever it falls.
+            if let Some(l) = model.landing(&x) {
+                misses.push([l.miss.x, l.miss.y]);
+            }
+            if model
+                .landing_with_ends(&x)
+                .is_some_and(|l| l.succeeds(arm, u.success_radius))
+            {
                 hits += 1;
             }
         }
@@ -263,9 +266,35 @@ fn a_polygons_angle_is_integrated_where_its_landing_is_not_linear() {
     // moves with it (README "Success probability"), over which a vertex's lever arm turns far
     // from linearly. The forecast must agree with a Monte Carlo of the nonlinear model whose
     // contact is the vertex the turned polygon presents to the bat.
+    let (p, p_mc, _) = hexagon_against_monte_carlo(0.1);
+    println!("hexagon, angle std 0.12 rad: forecast {p:.4}, Monte Carlo {p_mc:.4}");
+}
+
+#[test]
+fn a_contact_past_the_bats_end_is_the_ends_corner_on_the_polygons_edge() {
+    // Half the hexagon's contacts fall past the bat's tip; there its corner meets the
+    // hexagon's edge, whose normal is turned from the face's, so those throws land far from
+    // the target. Over a radius of 0.6 m a fifth of all draws succeed that way: the forecast's
+    // end mode (the end's landing linearised where that mode happens) must agree with the
+    // Monte Carlo of the nonlinear model with the end's contact, and without it would fall short.
+    const RADIUS: f64 = 1.0;
+    let (p, p_mc, p_end) = hexagon_against_monte_carlo(RADIUS);
+    println!("hexagon, r = {RADIUS} m: forecast {p:.4}, Monte Carlo {p_mc:.4} (at the bat's ends {p_end:.4})");
+    // Above the agreement's tolerance (4σ + 0.01 ≈ 0.036 here): dropping the ends would fail.
+    assert!(p_end > 0.04, "the ends' share {p_end} tests nothing");
+}
+
+/// The hexagon's forecast with the lab's angle and spin spreads and success radius `radius`
+/// (m) against a 6000-draw Monte Carlo of the nonlinear model (the turned polygon's vertex,
+/// the bat's ends): the forecast, the Monte Carlo and its share at the bat's ends; asserts
+/// agreement within 4σ + 0.01.
+fn hexagon_against_monte_carlo(radius: f64) -> (f64, f64, f64) {
     const N: usize = 6000;
     let (s, plan) = plan_of("hexagon");
-    let mut u = Uncertainty::default();
+    let mut u = Uncertainty {
+        success_radius: radius,
+        ..Uncertainty::default()
+    };
     let (angle_std, spin_std, rho) = (0.12, 0.28, 0.9);
     u.object_covariance[(4, 4)] = angle_std * angle_std;
     u.object_covariance[(5, 5)] = spin_std * spin_std;
@@ -275,7 +304,7 @@ fn a_polygons_angle_is_integrated_where_its_landing_is_not_linear() {
     let model = forward_model(&s.problem, &plan, &u.belief);
     let vertices: Vec<Vec2> = s.problem.object.shape.as_shape().vertices();
     let arm = &s.problem.arm;
-    let mut hits = 0usize;
+    let (mut hits, mut end_hits) = (0usize, 0usize);
     for x in draws(&u, N, 11) {
         let turn = rotation(plan.object_at_impact.angle + x[4]);
         let height = |v: &Vec2| plan.contact_normal.dot(&(turn * v));
@@ -285,20 +314,22 @@ fn a_polygons_angle_is_integrated_where_its_landing_is_not_linear() {
             .unwrap();
         let mut m = model.clone();
         m.contact = BodyContact::Fixed(*vertex);
-        let Some(l) = m.landing(&x) else {
+        let Some(l) = m.landing_with_ends(&x) else {
             continue;
         };
         if l.succeeds(arm, u.success_radius) {
             hits += 1;
+            end_hits += usize::from(l.end.is_some());
         }
     }
     let p_mc = hits as f64 / N as f64;
     let p = f.success_probability;
     let mc_std = (p * (1.0 - p) / N as f64).sqrt();
-    println!("hexagon, angle std 0.12 rad: forecast {p:.4}, Monte Carlo {p_mc:.4}");
+    let p_end = end_hits as f64 / N as f64;
     // The quadrature's own error (nine nodes, a linearisation about each) is well below 0.01.
     assert!(
         (p_mc - p).abs() <= 4.0 * mc_std + 0.01,
-        "forecast {p}, Monte Carlo {p_mc}"
+        "r = {radius}: forecast {p}, Monte Carlo {p_mc} (at the ends {p_end})"
     );
+    (p, p_mc, p_end)
 }

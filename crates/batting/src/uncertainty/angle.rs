@@ -19,7 +19,7 @@
 //! past the planned vertex's normal cone changes the vertex as the world does.
 
 use super::forward::{BodyContact, ForwardModel};
-use super::{linearise_at, outcome_probabilities, Accuracy, SOURCES};
+use super::{linearise_at, mode_probabilities, Accuracy, SOURCES};
 use crate::math::{rotation, Vec2};
 use crate::planner::{Plan, Problem};
 use nalgebra::{Matrix2, SMatrix, SVector};
@@ -99,7 +99,8 @@ pub fn integrate_angle(
         };
         let cov3 = jac * conditional * jac.transpose();
         let cov3 = (cov3 + cov3.transpose()) * 0.5;
-        let (p, h) = outcome_probabilities(&mean, &cov3, &problem.arm, radius, accuracy);
+        let (p, h) =
+            mode_probabilities(&at, &x0, &conditional, &mean, &jac, &cov3, radius, accuracy);
         success += w * p;
         hit += w * h;
         weight += w;

@@ -106,6 +106,51 @@ pub enum BodyContact {
     },
     /// A point fixed in the body (a polygon vertex, or the planned point of an edge) (m).
     Fixed(Vec2),
+    /// A polygon's edge met by an end of the bat (the end's rounded corner against the edge,
+    /// as the lab world's contact resolves it: the normal is the edge's): a point of the edge
+    /// and its outward unit normal, body frame (m, unitless).
+    Edge {
+        /// Which end of the bat meets the edge.
+        end: BatEnd,
+        /// A point of the edge, body frame (m).
+        point: Vec2,
+        /// The edge's outward unit normal, body frame.
+        outward: Vec2,
+    },
+}
+
+/// An end of the bat: where a contact falls when the object's point would meet the face's line
+/// beyond the bat (eq. (18)'s `l₂ < a ≤ l₂ + l_b` violated).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BatEnd {
+    /// The far end, `a = l₂ + l_b`.
+    Tip,
+    /// The near end, `a = l₂`.
+    Base,
+}
+
+impl BatEnd {
+    /// Both ends.
+    pub const BOTH: [BatEnd; 2] = [BatEnd::Tip, BatEnd::Base];
+
+    /// The end's distance from J₂ along link 2 (m).
+    pub fn distance(self, arm: &ArmParams) -> f64 {
+        match self {
+            BatEnd::Tip => arm.l2 + arm.lb,
+            BatEnd::Base => arm.l2,
+        }
+    }
+
+    /// The end a face contact at distance `a` (m) along link 2 falls past, if it is off the bat.
+    pub fn past(arm: &ArmParams, a: f64) -> Option<BatEnd> {
+        if a > arm.l2 + arm.lb {
+            Some(BatEnd::Tip)
+        } else if a <= arm.l2 {
+            Some(BatEnd::Base)
+        } else {
+            None
+        }
+    }
 }
 
 impl BodyContact {
@@ -116,7 +161,7 @@ impl BodyContact {
                 let (sin, cos) = s.sin_cos();
                 V::new(cos * a, sin * b)
             }
-            BodyContact::Fixed(p) => V::of(p),
+            BodyContact::Fixed(p) | BodyContact::Edge { point: p, .. } => V::of(p),
         }
     }
 }
@@ -146,6 +191,9 @@ pub struct ForwardModel {
     pub face: f64,
     /// The object's contact.
     pub contact: BodyContact,
+    /// The polygon's hull, body frame, counter-clockwise (m); empty for an ellipse: the edges
+    /// an end of the bat can meet ([`ForwardModel::end_contact`]).
+    pub vertices: Vec<Vec2>,
     /// The believed model (friction, drag, Magnus, face offset).
     pub belief: Belief,
     /// First guess of the flight time to the closest approach (s).
@@ -163,13 +211,17 @@ pub struct Landing<D> {
     pub contact_time: D,
     /// Flight time from the contact to the closest approach (s).
     pub flight_time: D,
+    /// The end of the bat that met the object; `None` for the face.
+    pub end: Option<BatEnd>,
 }
 
 impl Landing<f64> {
-    /// The issue-9 success: the contact on the bat (18) and the closest approach within
-    /// `success_radius` (m) of the target; the event a Monte Carlo of the forward model counts.
+    /// The issue-9 success: the closest approach within `success_radius` (m) of the target,
+    /// after a contact on the bat's face (18) or at one of its ends; the event a Monte Carlo of
+    /// the forward model counts.
     pub fn succeeds(&self, arm: &ArmParams, success_radius: f64) -> bool {
-        arm.on_bat(self.bat_distance) && self.miss.x.hypot(self.miss.y) < success_radius
+        (self.end.is_some() || arm.on_bat(self.bat_distance))
+            && self.miss.x.hypot(self.miss.y) < success_radius
     }
 }
 
@@ -214,6 +266,47 @@ fn solve<D: Real>(f: impl Fn(D) -> (D, f64), t0: D, bound: (f64, f64)) -> Option
                 return Some(t);
             }
         }
+    }
+    None
+}
+
+/// The scan of [`first_closest_approach`] steps this much (s): a closest approach is a sign
+/// change of `(p − d)ᵀ v` from − to +, which for a flight of a few m/s past a target metres
+/// away lies tenths of a second from any other root; 20 ms separates them.
+const APPROACH_SCAN_STEP: f64 = 0.02;
+/// Bisections of the scan's bracket: 2⁻⁴⁰ of 20 ms is below [`TIME_TOLERANCE`].
+const APPROACH_BISECTIONS: usize = 40;
+
+/// The first closest approach of a flight after `t = 0`: the first time in `(0, horizon)` (s)
+/// at which `f = (p − d)ᵀ v` turns from − to + (a least distance), bracketed by a scan and
+/// bisected; `None` when there is none (the object flies away from the target from the
+/// contact on). The fallback when Newton's method from the plan's flight time leaves the
+/// bound: a contact at the bat's end sends the object along another normal, so the plan's
+/// flight time is a poor guess, and Newton's method from there can run to the other root of
+/// `f`, the greatest distance.
+fn first_closest_approach(f: impl Fn(f64) -> f64, horizon: f64) -> Option<f64> {
+    let steps = (horizon / APPROACH_SCAN_STEP).ceil() as usize;
+    let mut lo = 0.0;
+    let mut f_lo = f(lo);
+    for k in 1..=steps {
+        let hi = (k as f64 * APPROACH_SCAN_STEP).min(horizon);
+        let f_hi = f(hi);
+        if !(f_hi.is_finite() && f_lo.is_finite()) {
+            return None;
+        }
+        if f_lo <= 0.0 && f_hi > 0.0 {
+            let (mut a, mut b) = (lo, hi);
+            for _ in 0..APPROACH_BISECTIONS {
+                let mid = 0.5 * (a + b);
+                if f(mid) <= 0.0 {
+                    a = mid;
+                } else {
+                    b = mid;
+                }
+            }
+            return Some(0.5 * (a + b));
+        }
+        (lo, f_lo) = (hi, f_hi);
     }
     None
 }
@@ -346,13 +439,22 @@ impl ForwardModel {
             (d.dot(v), slope)
         };
         let horizon = (10.0 * self.flight_guess.abs()).max(1.0);
-        let t = solve(approach, c(flight0.max(0.0)), (0.0, horizon))?;
+        let t = match solve(approach, c(flight0.max(0.0)), (0.0, horizon)) {
+            Some(t) => t,
+            None => {
+                // From a far guess: bracketed in f64, then the plain solve from there (its
+                // steps there carry the derivative part, as from any converged start).
+                let t0 = first_closest_approach(|t| approach(c(t)).0.re(), horizon)?;
+                solve(approach, c(t0), (0.0, horizon))?
+            }
+        };
         let (p, _, _) = aero.fly(s.position, velocity, spin, t, steps(t.re()));
         Some(Landing {
             miss: p.sub(target),
             bat_distance: s.along.dot(s.contact.sub(s.joint2)),
             contact_time: tau,
             flight_time: t,
+            end: self.end(),
         })
     }
 
@@ -407,7 +509,66 @@ impl ForwardModel {
             bat_distance: s.along.dot(s.contact.sub(s.joint2)),
             contact_time: tau,
             flight_time: c(t0) + dt,
+            end: self.end(),
         })
+    }
+
+    /// The end of the bat this model's contact is at; `None` for the face.
+    fn end(&self) -> Option<BatEnd> {
+        match self.contact {
+            BodyContact::Edge { end, .. } => Some(end),
+            _ => None,
+        }
+    }
+
+    /// The polygon's edge that `end` of the bat meets when this (face) model's contact at the
+    /// perturbation `x` falls past that end: the edge of the polygon's side facing the bat
+    /// (outward normal against the face's) whose span along the bat holds the end's corner,
+    /// at the pose of the planned hit time. `None` for an ellipse, or when the polygon does
+    /// not reach over the end (the end passes beside the object: no contact).
+    pub fn end_contact(&self, x: &[f64; SOURCES], end: BatEnd) -> Option<BodyContact> {
+        let n = self.vertices.len();
+        if n < 3 || matches!(self.contact, BodyContact::Edge { .. }) {
+            return None;
+        }
+        let aero = self.perturbed(x).aero;
+        let s = self.scene(x, &aero, 0.0);
+        let angle = self.object.angle + x[4];
+        let world = |v: Vec2| s.position.add(V::<f64>::of(v).rotate(angle));
+        // The end's corner, in the bat's coordinate along link 2 from the planned contact.
+        let along = |p: V<f64>| s.along.dot(p.sub(s.contact));
+        let corner = end.distance(&self.arm) - s.along.dot(s.contact.sub(s.joint2));
+        (0..n).find_map(|i| {
+            let (a, b) = (self.vertices[i], self.vertices[(i + 1) % n]);
+            let d = b - a;
+            let outward = Vec2::new(d.y, -d.x).normalize();
+            let faces_bat = V::<f64>::of(outward).rotate(angle).dot(s.normal) < 0.0;
+            let (sa, sb) = (along(world(a)), along(world(b)));
+            let spans = sa.min(sb) <= corner && corner <= sa.max(sb) && sa != sb;
+            (faces_bat && spans).then_some(BodyContact::Edge {
+                end,
+                point: a,
+                outward,
+            })
+        })
+    }
+
+    /// The landing of the contact the bodies make at the perturbation `x`: the face's when its
+    /// contact falls on the bat, else the end's it falls past, against the edge
+    /// [`ForwardModel::end_contact`] gives (a polygon's; an ellipse's end contact is not
+    /// modelled: its face landing is returned, off the bat). `None` as [`ForwardModel::landing`],
+    /// or when the end passes beside the polygon.
+    pub fn landing_with_ends(&self, x: &[f64; SOURCES]) -> Option<Landing<f64>> {
+        let face = self.landing(x)?;
+        let Some(end) = BatEnd::past(&self.arm, face.bat_distance) else {
+            return Some(face);
+        };
+        if self.vertices.is_empty() {
+            return Some(face);
+        }
+        let mut at_end = self.clone();
+        at_end.contact = self.end_contact(x, end)?;
+        at_end.landing(x)
     }
 
     /// The believed parameters moved by the sources `x`: the air (drag `x[13]`, Magnus
@@ -451,10 +612,29 @@ impl ForwardModel {
         ];
         let joint2 = V::<D>::unit(theta[0]).scale(c(self.arm.l1));
         let along = V::<D>::unit(theta[0] + theta[1] + x[17]);
-        let normal = along.perp().scale(c(self.face));
-        let body_normal = normal.rotate(-angle);
-        let contact = position.add(self.contact.point(body_normal).rotate(angle));
-        let gap = normal.dot(contact.sub(joint2)) - c(self.belief.face_offset);
+        let h = c(self.belief.face_offset);
+        let (normal, contact, gap) = match self.contact {
+            BodyContact::Edge {
+                end,
+                point,
+                outward,
+            } => {
+                // The end's corner, rounded by the face offset (the bat's half thickness, as
+                // the lab's capsule), against the edge's line: the normal is the edge's.
+                let corner = joint2.add(along.scale(c(end.distance(&self.arm))));
+                let out = V::of(outward).rotate(angle);
+                let on_edge = position.add(V::of(point).rotate(angle));
+                let gap = out.dot(corner.sub(on_edge)) - h;
+                (out.scale(c(-1.0)), corner.sub(out.scale(h)), gap)
+            }
+            _ => {
+                let normal = along.perp().scale(c(self.face));
+                let body_normal = normal.rotate(-angle);
+                let contact = position.add(self.contact.point(body_normal).rotate(angle));
+                let gap = normal.dot(contact.sub(joint2)) - h;
+                (normal, contact, gap)
+            }
+        };
         Scene {
             theta,
             joint2,

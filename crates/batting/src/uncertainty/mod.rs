@@ -40,7 +40,7 @@ use crate::estimate::Covariance;
 use crate::math::Vec2;
 use crate::planner::{Plan, Problem};
 use crate::shapes::Patch;
-use forward::{BodyContact, ForwardModel};
+use forward::{BatEnd, BodyContact, ForwardModel};
 use nalgebra::{Matrix2, SMatrix, SVector};
 use num_dual::DualSVec64;
 use serde::Serialize;
@@ -411,6 +411,7 @@ pub fn forward_model(problem: &Problem, plan: &Plan, belief: &Belief) -> Forward
         theta_dot: plan.theta_dot,
         face: plan.face.sign(),
         contact,
+        vertices: problem.object.shape.as_shape().vertices(),
         belief: *belief,
         flight_guess: plan.arrival_time - plan.hit_time,
     }
@@ -493,6 +494,18 @@ pub(crate) fn outcome_probabilities(
     r: f64,
     accuracy: Accuracy,
 ) -> (f64, f64) {
+    outcome_probabilities_within(mean, cov3, (arm.l2, arm.l2 + arm.lb), r, accuracy)
+}
+
+/// [`outcome_probabilities`] with `a` in `interval` (m; its ends may be infinite):
+/// `P(‖m‖ < r, a ∈ interval)` and `P(a ∈ interval)`.
+fn outcome_probabilities_within(
+    mean: &SVector<f64, 3>,
+    cov3: &nalgebra::Matrix3<f64>,
+    interval: (f64, f64),
+    r: f64,
+    accuracy: Accuracy,
+) -> (f64, f64) {
     let (outer_tolerance, disk_tolerance) = match accuracy {
         Accuracy::Report => (BAT_INTEGRAL_TOLERANCE, NESTED_DISK_TOLERANCE),
         Accuracy::Search => (SEARCH_TOLERANCE, SEARCH_TOLERANCE),
@@ -500,7 +513,7 @@ pub(crate) fn outcome_probabilities(
     let landing_covariance = cov3.fixed_view::<2, 2>(0, 0).into_owned();
     let (a_mean, a_var) = (mean[2], cov3[(2, 2)].max(0.0));
     let a_std = a_var.sqrt();
-    let (lo, hi) = (arm.l2, arm.l2 + arm.lb);
+    let (lo, hi) = interval;
     let miss = [mean[0], mean[1]];
     let m2 = |m: &Matrix2<f64>| [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]];
     let hit_probability = normal_interval(a_mean, a_std, lo, hi);
@@ -546,6 +559,95 @@ pub(crate) fn outcome_probabilities(
     (success, hit_probability)
 }
 
+/// An end of the bat whose share of the contact's distribution is below this (probability)
+/// is left out of the success probability: its success is at most its share, and 1e-10 is
+/// below [`BAT_INTEGRAL_TOLERANCE`] and a tenth of [`SEARCH_TOLERANCE`]'s millionth.
+const END_MASS_FLOOR: f64 = 1e-10;
+
+/// The success and face-hit probabilities at one linearisation point `x0` (sources'
+/// covariance `sigma` about it) over the contact's modes: `P(‖m‖ < r, on the face)` from the
+/// face's linearised outputs (`mean`, `jac`, `cov3`: [`linearise_at`] there) plus, for a
+/// polygon, each end's `P(‖m_end‖ < r, a past the end)` ([`end_success`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn mode_probabilities(
+    model: &ForwardModel,
+    x0: &[f64; SOURCES],
+    sigma: &SMatrix<f64, SOURCES, SOURCES>,
+    mean: &SVector<f64, 3>,
+    jac: &SMatrix<f64, 3, SOURCES>,
+    cov3: &nalgebra::Matrix3<f64>,
+    r: f64,
+    accuracy: Accuracy,
+) -> (f64, f64) {
+    let (face, hit) = outcome_probabilities(mean, cov3, &model.arm, r, accuracy);
+    let ends: f64 = BatEnd::BOTH
+        .iter()
+        .map(|&end| end_success(model, x0, sigma, mean, jac, end, r, accuracy))
+        .sum();
+    ((face + ends).clamp(0.0, 1.0), hit)
+}
+
+/// The success through `end` of the bat: the face's contact distance `a` (linearised: `mean`,
+/// `jac` at `x0`) falls past the end, and then the end's corner meets the polygon's edge
+/// ([`ForwardModel::end_contact`]) and sends it within `r`. The end's landing `m_e` is
+/// linearised about `x_e = E[x | a past the end]` (where that mode happens; Gaussian
+/// conditioning on the truncated `a`), referred back to `x0`, and integrated jointly with the
+/// face's `a` over the region past the end, as the face's probability over the bat. 0 for an
+/// ellipse, or when the end passes beside the polygon or has no impact.
+#[allow(clippy::too_many_arguments)]
+fn end_success(
+    model: &ForwardModel,
+    x0: &[f64; SOURCES],
+    sigma: &SMatrix<f64, SOURCES, SOURCES>,
+    mean: &SVector<f64, 3>,
+    jac: &SMatrix<f64, 3, SOURCES>,
+    end: BatEnd,
+    r: f64,
+    accuracy: Accuracy,
+) -> f64 {
+    if model.vertices.is_empty() {
+        return 0.0;
+    }
+    let g: SVector<f64, SOURCES> = jac.row(2).transpose();
+    let sg = sigma * g;
+    let a_var = g.dot(&sg);
+    let (a_mean, a_std) = (mean[2], a_var.max(0.0).sqrt());
+    let at = end.distance(&model.arm);
+    let region = match end {
+        BatEnd::Tip => (at, f64::INFINITY),
+        BatEnd::Base => (f64::NEG_INFINITY, at),
+    };
+    let mass = normal_interval(a_mean, a_std, region.0, region.1);
+    if mass < END_MASS_FLOOR || a_std == 0.0 {
+        return 0.0;
+    }
+    // E[a | a past the end] of the truncated normal, then x's conditional mean there.
+    let z = (at - a_mean) / a_std;
+    let phi = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let a_end = match end {
+        BatEnd::Tip => a_mean + a_std * phi / mass,
+        BatEnd::Base => a_mean - a_std * phi / mass,
+    };
+    let shift = sg * ((a_end - a_mean) / a_var);
+    let x_end: [f64; SOURCES] = std::array::from_fn(|k| x0[k] + shift[k]);
+    let Some(contact) = model.end_contact(&x_end, end) else {
+        return 0.0;
+    };
+    let mut at_end = model.clone();
+    at_end.contact = contact;
+    let Some((m_end, j_end)) = linearise_at(&at_end, &x_end) else {
+        return 0.0;
+    };
+    // m_e(x) ≈ m_e(x_e) + J_e (x − x_e), with the face's a beside it.
+    let mut jac3 = j_end;
+    jac3.set_row(2, &jac.row(2));
+    let back = j_end.fixed_view::<2, SOURCES>(0, 0) * shift;
+    let mean3 = SVector::<f64, 3>::new(m_end[0] - back[0], m_end[1] - back[1], a_mean);
+    let cov3 = jac3 * sigma * jac3.transpose();
+    let cov3 = (cov3 + cov3.transpose()) * 0.5;
+    outcome_probabilities_within(&mean3, &cov3, region, r, accuracy).0
+}
+
 /// Propagate `uncertainty` through `plan`: the landing covariance and the success
 /// probability. `None` when the believed model has no impact at the plan (the bodies do not
 /// approach, or the flight has no closest approach).
@@ -575,7 +677,9 @@ pub fn forecast_with(
                 mix.landing_covariance,
             ),
             None => {
-                let (p, h) = outcome_probabilities(&mean, &cov3, &problem.arm, r, accuracy);
+                let x0 = [0.0; SOURCES];
+                let (p, h) =
+                    mode_probabilities(&model, &x0, &sigma, &mean, &jac, &cov3, r, accuracy);
                 (p, h, cov3.fixed_view::<2, 2>(0, 0).into_owned())
             }
         };

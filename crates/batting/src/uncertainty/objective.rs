@@ -20,7 +20,7 @@
 //! keeps a plan to a few tens of forecasts (README "Success probability": the cost per plan).
 
 use super::{
-    forecast_with, forward_model, linearise, outcome_probabilities, Accuracy, Uncertainty,
+    forecast_with, forward_model, linearise, mode_probabilities, Accuracy, Uncertainty,
     SEARCH_TOLERANCE,
 };
 use crate::energy::EnergyQuadratic;
@@ -205,7 +205,8 @@ fn linear_score(
     let cov3 = jac * sigma * jac.transpose();
     let cov3 = (cov3 + cov3.transpose()) * 0.5;
     let r = uncertainty.success_radius;
-    outcome_probabilities(&mean, &cov3, &problem.arm, r, accuracy).0
+    let x0 = [0.0; super::SOURCES];
+    mode_probabilities(&model, &x0, &sigma, &mean, &jac, &cov3, r, accuracy).0
 }
 
 /// The plan at candidate `c`'s θ̇₁ = `theta1_dot` (feasible), with its success probability.
