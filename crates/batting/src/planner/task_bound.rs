@@ -17,8 +17,10 @@
 //! `G = (1 + e)(ω₁ min(|o_o × D| + r|D|, (l₁ + l₂ + l_b)|D|) + (ω₂(l₂ + l_b) + |ω| r)|D| − DᵀV⁻) − |D|² ≥ 0`
 //!
 //! and the reachability condition (19) `|n̂ᵀp| ≤ l₁` needs `R = (l₁ + r)|D| − |Dᵀo_o| ≥ 0`.
-//! [`HitTime::task_speed_possible`] proves that no `T > 0` meets both, by bounding `G` and `R`
-//! from above on boxes of `D` over intervals of `T` (branch and bound, capped), or gives up.
+//! [`HitTime::task_speed_possible`] proves that no `T > 0` meets both, or gives up: the flight
+//! times where `R < 0` are first taken out exactly (`R`'s sign is that of a product of two
+//! quadratics in `T`, [`ReachFactors`]), then `G` and `R` are bounded from above on boxes of `D`
+//! over intervals of the flight times left (branch and bound, capped).
 
 use super::swing_bound::{inner_radius, NormalArc, SwingBound};
 use super::HitTime;
@@ -45,6 +47,21 @@ const MAX_SECTOR_PARAMETER: f64 = 1.5;
 /// Flight times tried for a witness before the branch and bound (geometrically spaced over
 /// the range): enough to find one quickly where the condition holds on a tenth of the range.
 const WITNESS_GRID: usize = 12;
+
+/// Relative width (of the flight time) by which the flight times excluded by (19) alone stop
+/// short of a sign change of its factors: a factor vanishes there, so an interval ending there
+/// could not be decided by its sign; the slivers left join the intervals searched. 1e-6 is far
+/// above the roots' rounding and far below what the other bound can separate.
+const SIGN_CHANGE_MARGIN: f64 = 1e-6;
+
+/// The most intervals left after (19)'s exact exclusions: one more than the intervals between
+/// its factors' four sign changes (at most five).
+const MAX_REGIONS: usize = 6;
+
+/// The witness grid's points tried first (0 the shortest flight): where the built-in throws
+/// hit times that the condition keeps show their witness (paper-ellipse and paper-polygon at
+/// 2 and 3, hexagon at 3), tried before the flight times where (19) fails are computed.
+const WITNESS_FIRST: [usize; 2] = [2, 3];
 
 /// Depth of the interval stack (a binary split per level): 2⁻⁴⁰ of the flight-time range is
 /// far below anything the bounds can separate.
@@ -82,6 +99,126 @@ struct TaskSpeedBound {
     reach: f64,
     /// The normals allowed, if restricted to a patch's parameter interval.
     sector: Option<Sector>,
+}
+
+/// `c₂T² + c₁T + c₀` in the flight time `T` (s).
+#[derive(Debug, Clone, Copy)]
+struct Quadratic {
+    c2: f64,
+    c1: f64,
+    c0: f64,
+}
+
+impl Quadratic {
+    fn at(&self, t: f64) -> f64 {
+        (self.c2 * t + self.c1) * t + self.c0
+    }
+
+    /// The least and greatest value over `[a, b]`: the ends', and the vertex's where inside.
+    fn range(&self, a: f64, b: f64) -> (f64, f64) {
+        let (mut lo, mut hi) = ordered(self.at(a), self.at(b));
+        let vertex = -self.c1 / (2.0 * self.c2); // NaN or ±∞ for a line: never inside
+        if vertex > a && vertex < b {
+            let v = self.at(vertex);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        (lo, hi)
+    }
+
+    /// The real roots (NaN where there is none): split points, not part of any proof.
+    fn roots(&self) -> [f64; 2] {
+        let (a, b, c) = (self.c2, self.c1, self.c0);
+        if a == 0.0 {
+            return [-c / b, f64::NAN];
+        }
+        let disc = b * b - 4.0 * a * c;
+        if !(disc >= 0.0) {
+            return [f64::NAN; 2];
+        }
+        // The stable form: no cancellation between −b and the root of the discriminant.
+        let m = -0.5 * (b + disc.sqrt().copysign(b));
+        [m / a, c / m]
+    }
+}
+
+/// The reachability condition (19) along the flight, exactly: with `ô = o_o/|o_o|`,
+/// `A = Dᵀô` and `B = ô × D`, `R = (l₁ + r)|D| − |Dᵀo_o| ≥ 0` is
+/// `(|o_o|² − (l₁ + r)²)A² ≤ (l₁ + r)²B²`, which for `|o_o| > l₁ + r` is
+/// `(B − κA)(B + κA) ≥ 0` with `κ = √(|o_o|² − (l₁ + r)²)/(l₁ + r)`. `T·A` and `T·B` are
+/// quadratics in the flight time (`T·D = q − TV⁻ + ½gT²ŷ`), so each factor times `T` is one,
+/// and its exact range on an interval decides the factor's sign there.
+#[derive(Debug, Clone, Copy)]
+struct ReachFactors {
+    /// `T(B − κA)`.
+    minus: Quadratic,
+    /// `T(B + κA)`.
+    plus: Quadratic,
+    /// `T(|TB|'s coefficients + κ|TA|'s)`: the size of both factors' rounding.
+    scale: Quadratic,
+}
+
+impl ReachFactors {
+    /// The factors at one hit time, `None` where (19) holds at every flight time
+    /// (`|o_o| ≤ l₁ + r`).
+    fn new(bound: &TaskSpeedBound) -> Option<Self> {
+        let TaskSpeedBound {
+            position,
+            velocity,
+            distance: d,
+            q,
+            gravity,
+            reach,
+            ..
+        } = *bound;
+        if !(d > reach * (1.0 + BOUND_SLACK)) {
+            return None;
+        }
+        let o = position / d;
+        let kappa = ((d - reach) * (d + reach)).sqrt() / reach;
+        let half_g = 0.5 * gravity;
+        // T·A = (q − TV⁻ + ½gT²ŷ)ᵀô and T·B = ô × (q − TV⁻ + ½gT²ŷ).
+        let a = [half_g * o.y, -velocity.dot(&o), q.dot(&o)];
+        let b = [half_g * o.x, -cross(o, velocity), cross(o, q)];
+        let combine = |sign: f64| Quadratic {
+            c2: b[0] + sign * kappa * a[0],
+            c1: b[1] + sign * kappa * a[1],
+            c0: b[2] + sign * kappa * a[2],
+        };
+        let size = |k: usize| b[k].abs() + kappa * a[k].abs();
+        Some(ReachFactors {
+            minus: combine(-1.0),
+            plus: combine(1.0),
+            scale: Quadratic {
+                c2: size(0),
+                c1: size(1),
+                c0: size(2),
+            },
+        })
+    }
+
+    /// Whether (19) fails at every flight time of `[a, b]` (`0 < a ≤ b`): one factor is
+    /// positive and the other negative throughout, each by the slack.
+    fn excludes(&self, a: f64, b: f64) -> bool {
+        let slack = BOUND_SLACK * self.scale.at(b);
+        let (m_lo, m_hi) = self.minus.range(a, b);
+        let (p_lo, p_hi) = self.plus.range(a, b);
+        (m_lo > slack && p_hi < -slack) || (m_hi < -slack && p_lo > slack)
+    }
+
+    /// The flight times of `(lo, hi)` where a factor changes sign, sorted, in `out`; their
+    /// count.
+    fn sign_changes(&self, lo: f64, hi: f64, out: &mut [f64; 4]) -> usize {
+        let mut n = 0;
+        for t in self.minus.roots().into_iter().chain(self.plus.roots()) {
+            if t > lo && t < hi {
+                out[n] = t;
+                n += 1;
+            }
+        }
+        out[..n].sort_unstable_by(f64::total_cmp);
+        n
+    }
 }
 
 /// The contact normals `n̂` of a patch over a parameter interval: the arc from `from`
@@ -310,7 +447,9 @@ impl TaskSpeedBound {
     }
 
     /// Whether some flight time may meet both conditions: false only when every interval of
-    /// [`TaskSpeedBound::flight_time_range`] is excluded within [`MAX_INTERVALS`].
+    /// [`TaskSpeedBound::flight_time_range`] is excluded within [`MAX_INTERVALS`]. The flight
+    /// times where (19) fails are excluded exactly first ([`ReachFactors`]); the rest are
+    /// searched.
     fn possible(&self) -> bool {
         let (lo, hi) = self.flight_time_range();
         if !(lo.is_finite() && hi.is_finite()) {
@@ -320,22 +459,83 @@ impl TaskSpeedBound {
             return false; // no flight time gives a speed change small enough
         }
         // Most hit times in reach that the condition cannot exclude show a witness on a coarse
-        // grid of flight times: look there first, so that giving up is cheap.
+        // grid of flight times: look there first, so that giving up is cheap; first at the
+        // points where the built-in throws show one, then, past the flight times where (19)
+        // provably fails (no witness there), at the others.
         let factor = (hi / lo).powf(1.0 / WITNESS_GRID as f64);
-        let mut t = lo * factor.sqrt();
-        for _ in 0..WITNESS_GRID {
-            if self.met_at(t) {
+        let first = lo * factor.sqrt();
+        let mut t = first;
+        for k in 0..WITNESS_GRID {
+            if WITNESS_FIRST.contains(&k) && self.met_at(t) {
                 return true;
             }
             t *= factor;
         }
-        search(
-            lo,
-            hi,
-            false,
-            |a, b| self.bound(a, b).excluded(),
-            |t| self.met_at(t),
-        )
+        let mut regions = [(0.0, 0.0); MAX_REGIONS];
+        let n = self.open_regions(lo, hi, &mut regions);
+        let regions = &regions[..n];
+        let (mut t, mut r) = (first, 0);
+        for k in 0..WITNESS_GRID {
+            while r < n && regions[r].1 < t {
+                r += 1;
+            }
+            if r == n {
+                break;
+            }
+            if !WITNESS_FIRST.contains(&k) && t >= regions[r].0 && self.met_at(t) {
+                return true;
+            }
+            t *= factor;
+        }
+        let mut examined = 0;
+        regions.iter().any(|&(a, b)| {
+            search(
+                a,
+                b,
+                false,
+                &mut examined,
+                |a, b| self.bound(a, b).excluded(),
+                |t| self.met_at(t),
+            )
+        })
+    }
+
+    /// The intervals of `[lo, hi]` left once the flight times where (19) provably fails are
+    /// taken out ([`ReachFactors`]: between consecutive sign changes of its factors, less a
+    /// [`SIGN_CHANGE_MARGIN`] at each), in order, into `out`; their count.
+    fn open_regions(&self, lo: f64, hi: f64, out: &mut [(f64, f64); MAX_REGIONS]) -> usize {
+        let factors = ReachFactors::new(self);
+        let Some(reach) = &factors else {
+            out[0] = (lo, hi);
+            return 1;
+        };
+        let mut cuts = [0.0; 4];
+        let n = reach.sign_changes(lo, hi, &mut cuts);
+        let (mut count, mut start) = (0, lo);
+        for i in 0..=n {
+            let from = if i == 0 {
+                lo
+            } else {
+                cuts[i - 1] * (1.0 + SIGN_CHANGE_MARGIN)
+            };
+            let to = if i == n {
+                hi
+            } else {
+                cuts[i] * (1.0 - SIGN_CHANGE_MARGIN)
+            };
+            if from < to && reach.excludes(from, to) {
+                if start < from {
+                    out[count] = (start, from);
+                    count += 1;
+                }
+                start = to;
+            }
+        }
+        if start < hi {
+            out[count] = (start, hi);
+            count += 1;
+        }
+        count
     }
 
     /// As [`TaskSpeedBound::possible`] with the arm's exact side `swing` too. Its witnesses
@@ -353,6 +553,7 @@ impl TaskSpeedBound {
             lo,
             hi,
             true,
+            &mut 0,
             |a, b| self.exactly_excluded(swing, a, b),
             |t| !self.exactly_excluded(swing, t, t),
         )
@@ -360,28 +561,30 @@ impl TaskSpeedBound {
 }
 
 /// The branch and bound over flight times `[lo, hi]`: false when every interval is
-/// `excluded` within [`MAX_INTERVALS`], true where a flight time is `met` (or past the cap).
+/// `excluded` within [`MAX_INTERVALS`] (counted in `examined`, which may hold earlier
+/// searches' intervals), true where a flight time is `met` (or past the cap).
 /// `root_bounded`: `[lo, hi]` itself was already found not excluded.
 #[inline(always)]
 fn search(
     lo: f64,
     hi: f64,
     root_bounded: bool,
+    examined: &mut usize,
     excluded: impl Fn(f64, f64) -> bool,
     met: impl Fn(f64) -> bool,
 ) -> bool {
     let mut stack = [(0.0, 0.0, 0usize); MAX_DEPTH + 1];
     stack[0] = (lo, hi, 0);
     let mut len = 1;
-    let mut examined = 0;
+    let mut first = true;
     while len > 0 {
         len -= 1;
         let (a, b, depth) = stack[len];
-        examined += 1;
-        if examined > MAX_INTERVALS {
+        *examined += 1;
+        if *examined > MAX_INTERVALS {
             return true;
         }
-        if !(root_bounded && examined == 1) && excluded(a, b) {
+        if !(root_bounded && std::mem::take(&mut first)) && excluded(a, b) {
             continue;
         }
         // Split at the geometric mean: V⁺ varies like 1/T near the short flights.
@@ -481,6 +684,7 @@ impl HitTime<'_> {
         }
         let arm = &problem.arm;
         let radius = problem.object.shape.as_shape().bounding_radius();
+        let reach = arm.l1 + radius;
         Some(TaskSpeedBound {
             position: self.object.position,
             velocity: self.object.velocity,
@@ -496,7 +700,7 @@ impl HitTime<'_> {
             rotational: problem.object.mass
                 / (problem.object.inertia * (1.0 + problem.restitution)),
             radius,
-            reach: arm.l1 + radius,
+            reach,
             sector,
         })
     }
@@ -637,6 +841,55 @@ mod tests {
         assert!(
             excluded > 100 && kept > 100,
             "excluded {excluded}, kept {kept}"
+        );
+    }
+
+    /// The flight times that (19)'s exact factors take out ([`super::ReachFactors`]) all fail
+    /// (19) at a dense scan of points, `|Dᵀo_o| > (l₁ + r)|D|` evaluated directly; and they
+    /// are most of the flight times where it fails (the exclusion is exact up to its margins).
+    #[test]
+    fn flight_times_taken_out_by_the_reach_factors_fail_reachability_pointwise() {
+        const POINTS: usize = 3000;
+        let (mut out, mut failing, mut kept_failing) = (0usize, 0usize, 0usize);
+        for sc in throws_with_feasible_targets() {
+            let problem = &sc.problem;
+            for h in problem.hit_times(sc.throw_time) {
+                let ctx = HitTime::new(problem, &sc.throw, sc.throw_time, h);
+                let Some(bound) = ctx.task_bound(None).filter(|_| ctx.in_reach()) else {
+                    continue;
+                };
+                let (lo, hi) = bound.flight_time_range();
+                if !(lo < hi) {
+                    continue;
+                }
+                let mut regions = [(0.0, 0.0); super::MAX_REGIONS];
+                let n = bound.open_regions(lo, hi, &mut regions);
+                for k in 0..=POINTS {
+                    let t = (lo * (hi / lo).powf(k as f64 / POINTS as f64)).clamp(lo, hi);
+                    let d = bound.q / t + crate::math::Vec2::new(0.0, 0.5 * bound.gravity * t)
+                        - bound.velocity;
+                    let margin = bound.reach * d.norm() - d.dot(&bound.position).abs();
+                    let inside = regions[..n].iter().any(|&(a, b)| t >= a && t <= b);
+                    if !inside {
+                        out += 1;
+                        assert!(
+                            margin < 0.0,
+                            "{}: hit time {h}, flight time {t} taken out, yet (19) holds \
+                             (margin {margin})",
+                            sc.name
+                        );
+                    }
+                    if margin < -1e-6 * bound.reach * d.norm() {
+                        failing += 1;
+                        kept_failing += usize::from(inside);
+                    }
+                }
+            }
+        }
+        assert!(out > 100_000, "only {out} flight times taken out");
+        assert!(
+            kept_failing * 100 < failing,
+            "{kept_failing} of {failing} clearly failing flight times kept"
         );
     }
 
