@@ -133,7 +133,7 @@ impl Quadratic {
             return [-c / b, f64::NAN];
         }
         let disc = b * b - 4.0 * a * c;
-        if !(disc >= 0.0) {
+        if disc.is_nan() || disc < 0.0 {
             return [f64::NAN; 2];
         }
         // The stable form: no cancellation between −b and the root of the discriminant.
@@ -171,7 +171,7 @@ impl ReachFactors {
             reach,
             ..
         } = *bound;
-        if !(d > reach * (1.0 + BOUND_SLACK)) {
+        if d.is_nan() || d <= reach * (1.0 + BOUND_SLACK) {
             return None;
         }
         let o = position / d;
@@ -859,7 +859,7 @@ mod tests {
                     continue;
                 };
                 let (lo, hi) = bound.flight_time_range();
-                if !(lo < hi) {
+                if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
                     continue;
                 }
                 let mut regions = [(0.0, 0.0); super::MAX_REGIONS];
