@@ -6,6 +6,7 @@
 //! printing are excluded); where valgrind is not installed they are reported as absent.
 
 use batting::scenario::{Scenario, BUILTINS};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
@@ -128,14 +129,56 @@ fn instructions(argument: &str, scratch: &Path) -> Option<u64> {
         .and_then(|n| n.trim().replace(',', "").parse().ok())
 }
 
-/// A row of the table.
+/// A row of the table (and of the JSON's `scenarios` or `worst_cases`). Its fields are in
+/// the JSON's (alphabetical) key order.
+#[derive(Serialize)]
 struct Row {
-    name: String,
-    median_us: f64,
-    p90_us: f64,
-    runs: usize,
+    /// Instructions of one whole plan; `None` without valgrind or when not counted.
     instructions: Option<u64>,
+    /// Median wall time of a plan (µs).
+    median_us: f64,
+    /// The case's name (`worst-` for a worst case).
+    name: String,
+    /// 90th percentile of the wall time of a plan (µs).
+    p90_us: f64,
+    /// Whether the case has a feasible plan.
     planned: bool,
+    /// Plans timed.
+    runs: usize,
+}
+
+/// The simulated experiment's throughput, in the JSON's key order.
+#[derive(Serialize)]
+struct Throughput {
+    /// Trials run.
+    n: u64,
+    /// The object (`pingpong`).
+    object: &'static str,
+    /// The policy (`paper`).
+    policy: &'static str,
+    /// Wall time of the run (s).
+    seconds: f64,
+    /// Threads of rayon's pool.
+    threads: usize,
+    /// Trials per second (1/s).
+    trials_per_s: f64,
+}
+
+/// `batting bench --json`, in its key order.
+#[derive(Serialize)]
+struct BenchReport<'a> {
+    /// The CPU model.
+    cpu: &'a str,
+    /// The built-in scenarios' rows.
+    scenarios: Vec<&'a Row>,
+    /// Threads a plan runs on (1).
+    threads: usize,
+    /// The trials' throughput, when timed.
+    trials: Option<Throughput>,
+    /// The worst cases' target (m).
+    worst_case_target: [f64; 2],
+    /// The worst cases' rows.
+    worst_cases: Vec<&'a Row>,
 }
 
 fn scratch_dir() -> PathBuf {
@@ -147,84 +190,96 @@ fn scratch_dir() -> PathBuf {
 pub fn run(json: bool, runs: usize, trials: u64, count: bool) {
     let scratch = scratch_dir();
     let _ = std::fs::create_dir_all(&scratch);
-    let mut rows = Vec::new();
-    for case in cases(&scratch) {
-        let planned = matches!(
-            case.scenario.plan(), // warm up
-            batting::planner::PlanOutcome::Planned(_)
-        );
-        let mut times: Vec<f64> = (0..runs)
-            .map(|_| {
-                let t = Instant::now();
-                std::hint::black_box(case.scenario.plan());
-                t.elapsed().as_secs_f64() * 1e6
-            })
-            .collect();
-        times.sort_by(|a, b| a.total_cmp(b));
-        rows.push(Row {
-            instructions: if count {
-                instructions(&case.argument, &scratch)
-            } else {
-                None
-            },
-            name: case.name,
-            median_us: percentile(&times, 0.5),
-            p90_us: percentile(&times, 0.9),
-            runs,
-            planned,
-        });
-    }
+    let rows: Vec<Row> = cases(&scratch)
+        .into_iter()
+        .map(|case| time_case(case, runs, count, &scratch))
+        .collect();
     let _ = std::fs::remove_dir_all(&scratch);
     let cpu = cpu_model();
-    let throughput = if trials > 0 {
-        trials_throughput(trials)
-    } else {
-        None
-    };
-    let (builtins, worst): (Vec<&Row>, Vec<&Row>) =
-        rows.iter().partition(|r| !r.name.starts_with("worst-"));
-    let row_json = |r: &&Row| {
-        serde_json::json!({
-            "name": r.name, "median_us": r.median_us, "p90_us": r.p90_us, "runs": r.runs,
-            "instructions": r.instructions, "planned": r.planned,
-        })
-    };
-    if json {
-        let j = serde_json::json!({
-            "cpu": cpu,
-            "threads": 1,
-            "scenarios": builtins.iter().map(row_json).collect::<Vec<_>>(),
-            "worst_cases": worst.iter().map(row_json).collect::<Vec<_>>(),
-            "worst_case_target": WORST_CASE_TARGET,
-            "trials": throughput.map(|(rate, secs, threads)| serde_json::json!({
-                "object": "pingpong", "policy": "paper", "n": trials,
-                "seconds": secs, "trials_per_s": rate, "threads": threads,
-            })),
+    let throughput = (trials > 0)
+        .then(|| trials_throughput(trials))
+        .flatten()
+        .map(|(rate, secs, threads)| Throughput {
+            n: trials,
+            object: "pingpong",
+            policy: "paper",
+            seconds: secs,
+            threads,
+            trials_per_s: rate,
         });
-        println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
+    if json {
+        let (scenarios, worst_cases): (Vec<&Row>, Vec<&Row>) =
+            rows.iter().partition(|r| !r.name.starts_with("worst-"));
+        let report = BenchReport {
+            cpu: &cpu,
+            scenarios,
+            threads: 1,
+            trials: throughput,
+            worst_case_target: WORST_CASE_TARGET,
+            worst_cases,
+        };
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).unwrap_or_default()
+        );
     } else {
-        println!("planning latency and instructions per whole plan, one thread, {cpu}");
+        print_table(&rows, &cpu, count, throughput.as_ref());
+    }
+}
+
+/// Time `runs` plans of one case after a warm-up plan (µs each), and count one plan's
+/// instructions when `count`.
+fn time_case(case: Case, runs: usize, count: bool, scratch: &Path) -> Row {
+    let planned = matches!(
+        case.scenario.plan(), // warm up
+        batting::planner::PlanOutcome::Planned(_)
+    );
+    let mut times: Vec<f64> = (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            std::hint::black_box(case.scenario.plan());
+            t.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    times.sort_by(|a, b| a.total_cmp(b));
+    Row {
+        instructions: if count {
+            instructions(&case.argument, scratch)
+        } else {
+            None
+        },
+        name: case.name,
+        median_us: percentile(&times, 0.5),
+        p90_us: percentile(&times, 0.9),
+        runs,
+        planned,
+    }
+}
+
+/// The human-readable table: one row per case, then the trials' throughput.
+fn print_table(rows: &[Row], cpu: &str, count: bool, throughput: Option<&Throughput>) {
+    println!("planning latency and instructions per whole plan, one thread, {cpu}");
+    println!(
+        "(worst-*: the scenario with target {WORST_CASE_TARGET:?}, no feasible state in reach)"
+    );
+    println!(
+        "{:<20} {:>12} {:>12} {:>6} {:>14}",
+        "scenario", "median µs", "p90 µs", "runs", "instructions"
+    );
+    for r in rows {
+        let ir = r.instructions.map_or("n/a".to_string(), |n| n.to_string());
         println!(
-            "(worst-*: the scenario with target {WORST_CASE_TARGET:?}, no feasible state in reach)"
+            "{:<20} {:>12.1} {:>12.1} {:>6} {:>14}",
+            r.name, r.median_us, r.p90_us, r.runs, ir
         );
+    }
+    if count && rows.iter().all(|r| r.instructions.is_none()) {
+        println!("(instructions need valgrind on the PATH)");
+    }
+    if let Some(t) = throughput {
         println!(
-            "{:<20} {:>12} {:>12} {:>6} {:>14}",
-            "scenario", "median µs", "p90 µs", "runs", "instructions"
+            "trials: {} ping-pong trials, policy paper, paper noise: {:.2} s on {} threads ({:.0} trials/s)",
+            t.n, t.seconds, t.threads, t.trials_per_s
         );
-        for r in &rows {
-            let ir = r.instructions.map_or("n/a".to_string(), |n| n.to_string());
-            println!(
-                "{:<20} {:>12.1} {:>12.1} {:>6} {:>14}",
-                r.name, r.median_us, r.p90_us, r.runs, ir
-            );
-        }
-        if count && rows.iter().all(|r| r.instructions.is_none()) {
-            println!("(instructions need valgrind on the PATH)");
-        }
-        if let Some((rate, secs, threads)) = throughput {
-            println!(
-                "trials: {trials} ping-pong trials, policy paper, paper noise: {secs:.2} s on {threads} threads ({rate:.0} trials/s)"
-            );
-        }
     }
 }

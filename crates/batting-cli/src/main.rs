@@ -27,35 +27,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Plan the minimum-energy batting of a scenario (Algorithm 1 with a known throw).
-    Plan {
-        /// A built-in scenario name (see `batting scenarios`) or a .toml/.json file.
-        #[arg(long, default_value = "paper-ellipse")]
-        scenario: String,
-        /// Print JSON instead of a summary.
-        #[arg(long)]
-        json: bool,
-        /// Plan this many times, each from scratch (no warm start, no cache), and print the
-        /// last plan: for profiling.
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
-        repeat: u64,
-        /// With --repeat: plan with one warm `batting::planner::Planner`, which keeps its
-        /// buffers from plan to plan (the same answer; for profiling warm replans).
-        #[arg(long)]
-        warm: bool,
-        /// What to optimise: energy (the paper's least energy), probability (the most likely
-        /// success under the scenario's [uncertainty]) or energy_within (least energy with a
-        /// success probability of at least --min-probability). Default: the scenario's
-        /// `[planner] objective`, else energy.
-        #[arg(long)]
-        objective: Option<String>,
-        /// The least success probability of `--objective energy_within` (default 0.5).
-        #[arg(long, allow_negative_numbers = true)]
-        min_probability: Option<f64>,
-        /// Wall-clock budget of the plan (µs), overriding the scenario's `planner.budget_us`:
-        /// the best plan found in time, with `"budget_exhausted"` in the JSON.
-        #[arg(long)]
-        budget_us: Option<f64>,
-    },
+    Plan(PlanArgs),
     /// Compute one impact read as JSON from standard input.
     Impact {
         /// Print JSON (the only format; kept for symmetry with the other commands).
@@ -97,6 +69,38 @@ enum Command {
         #[arg(long)]
         no_instructions: bool,
     },
+}
+
+/// The arguments of `batting plan`.
+#[derive(clap::Args)]
+struct PlanArgs {
+    /// A built-in scenario name (see `batting scenarios`) or a .toml/.json file.
+    #[arg(long, default_value = "paper-ellipse")]
+    scenario: String,
+    /// Print JSON instead of a summary.
+    #[arg(long)]
+    json: bool,
+    /// Plan this many times, each from scratch (no warm start, no cache), and print the
+    /// last plan: for profiling.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    repeat: u64,
+    /// With --repeat: plan with one warm `batting::planner::Planner`, which keeps its
+    /// buffers from plan to plan (the same answer; for profiling warm replans).
+    #[arg(long)]
+    warm: bool,
+    /// What to optimise: energy (the paper's least energy), probability (the most likely
+    /// success under the scenario's [uncertainty]) or energy_within (least energy with a
+    /// success probability of at least --min-probability). Default: the scenario's
+    /// `[planner] objective`, else energy.
+    #[arg(long)]
+    objective: Option<String>,
+    /// The least success probability of `--objective energy_within` (default 0.5).
+    #[arg(long, allow_negative_numbers = true)]
+    min_probability: Option<f64>,
+    /// Wall-clock budget of the plan (µs), overriding the scenario's `planner.budget_us`:
+    /// the best plan found in time, with `"budget_exhausted"` in the JSON.
+    #[arg(long)]
+    budget_us: Option<f64>,
 }
 
 /// Exit code for bad input.
@@ -147,64 +151,8 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<u8, batting::BattingError> {
     match cli.command {
-        Command::Plan {
-            scenario,
-            json,
-            repeat,
-            warm,
-            objective,
-            min_probability,
-            budget_us,
-        } => {
-            let mut scenario = input::load_scenario(&scenario)?;
-            if objective.is_some() || min_probability.is_some() {
-                let kind = match objective {
-                    Some(name) => batting::uncertainty::ObjectiveKind::parse(&name)?,
-                    None => scenario.problem.settings.objective.kind(),
-                };
-                scenario.problem.settings.objective = batting::uncertainty::Objective::new(
-                    kind,
-                    min_probability,
-                    "--min-probability",
-                )?;
-            }
-            if budget_us.is_some() {
-                scenario.problem.settings.budget_us = budget_us;
-                scenario.problem.settings.validate()?;
-            }
-            let outcome = if warm {
-                let mut planner = batting::planner::Planner::new(scenario.problem.clone())?;
-                for _ in 1..repeat {
-                    std::hint::black_box(planner.plan(&scenario.throw, scenario.throw_time));
-                }
-                planner
-                    .plan(&scenario.throw, scenario.throw_time)
-                    .to_outcome()
-            } else {
-                let mut outcome = scenario.plan();
-                for _ in 1..repeat {
-                    outcome = std::hint::black_box(scenario.plan());
-                }
-                outcome
-            };
-            let planned = matches!(outcome, batting::planner::PlanOutcome::Planned(_));
-            if json {
-                println!("{}", report::plan_json(&scenario, &outcome));
-            } else {
-                print!("{}", report::plan_text(&scenario, &outcome));
-            }
-            Ok(if planned { 0 } else { EXIT_INFEASIBLE })
-        }
-        Command::Impact { json: _ } => {
-            let mut text = String::new();
-            std::io::stdin().read_to_string(&mut text).map_err(|e| {
-                batting::BattingError::Parse(format!("cannot read standard input: {e}"))
-            })?;
-            let case = batting::case::ImpactCase::from_json(&text)?;
-            let j = case.outcome()?.to_json();
-            println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
-            Ok(0)
-        }
+        Command::Plan(args) => run_plan(args),
+        Command::Impact { json: _ } => run_impact(),
         Command::FitImpact(args) => fit_impact::run(args),
         Command::Plot(args) => plot::run(args),
         Command::Trials(args) => trials::run_trials(args),
@@ -228,4 +176,77 @@ fn run(cli: Cli) -> Result<u8, batting::BattingError> {
             Ok(0)
         }
     }
+}
+
+/// `batting plan`: load the scenario with the command line's overrides, plan it (`--repeat`
+/// times) and print the plan; exit 3 without one.
+fn run_plan(args: PlanArgs) -> Result<u8, batting::BattingError> {
+    let mut scenario = input::load_scenario(&args.scenario)?;
+    apply_plan_overrides(&mut scenario, &args)?;
+    let outcome = plan_repeated(&scenario, args.repeat, args.warm)?;
+    let planned = matches!(outcome, batting::planner::PlanOutcome::Planned(_));
+    if args.json {
+        println!("{}", report::plan_json(&scenario, &outcome));
+    } else {
+        print!("{}", report::plan_text(&scenario, &outcome));
+    }
+    Ok(if planned { 0 } else { EXIT_INFEASIBLE })
+}
+
+/// The objective (`--objective`, `--min-probability`) and budget (`--budget-us`) given on the
+/// command line, over the scenario's.
+fn apply_plan_overrides(
+    scenario: &mut batting::scenario::Scenario,
+    args: &PlanArgs,
+) -> Result<(), batting::BattingError> {
+    if args.objective.is_some() || args.min_probability.is_some() {
+        let kind = match &args.objective {
+            Some(name) => batting::uncertainty::ObjectiveKind::parse(name)?,
+            None => scenario.problem.settings.objective.kind(),
+        };
+        scenario.problem.settings.objective =
+            batting::uncertainty::Objective::new(kind, args.min_probability, "--min-probability")?;
+    }
+    if args.budget_us.is_some() {
+        scenario.problem.settings.budget_us = args.budget_us;
+        scenario.problem.settings.validate()?;
+    }
+    Ok(())
+}
+
+/// The scenario's plan, made `repeat` times (each from scratch, or with one warm planner) and
+/// the last kept: for profiling.
+fn plan_repeated(
+    scenario: &batting::scenario::Scenario,
+    repeat: u64,
+    warm: bool,
+) -> Result<batting::planner::PlanOutcome, batting::BattingError> {
+    if warm {
+        let mut planner = batting::planner::Planner::new(scenario.problem.clone())?;
+        for _ in 1..repeat {
+            std::hint::black_box(planner.plan(&scenario.throw, scenario.throw_time));
+        }
+        Ok(planner
+            .plan(&scenario.throw, scenario.throw_time)
+            .to_outcome())
+    } else {
+        let mut outcome = scenario.plan();
+        for _ in 1..repeat {
+            outcome = std::hint::black_box(scenario.plan());
+        }
+        Ok(outcome)
+    }
+}
+
+/// `batting impact`: one impact case read as JSON from standard input, its outcome printed as
+/// JSON.
+fn run_impact() -> Result<u8, batting::BattingError> {
+    let mut text = String::new();
+    std::io::stdin()
+        .read_to_string(&mut text)
+        .map_err(|e| batting::BattingError::Parse(format!("cannot read standard input: {e}")))?;
+    let case = batting::case::ImpactCase::from_json(&text)?;
+    let j = case.outcome()?.to_json();
+    println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
+    Ok(0)
 }

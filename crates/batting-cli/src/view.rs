@@ -160,63 +160,10 @@ pub fn run_trials_plot(
     format: ImageFormat,
     out: &Path,
 ) -> Result<u8, BattingError> {
-    let scene = scenario_of(args.object.as_deref(), scenario)?;
-    let drag = args.drag.as_deref().unwrap_or("on");
-    let figure = if args.trace.is_empty() {
-        let policies = parse_policies(args.policy.as_deref().unwrap_or("all"))?;
-        let settings = TrialsSettings {
-            n: args.n.unwrap_or(TrialsSettings::default().n),
-            seed: args.seed.unwrap_or(TrialsSettings::default().seed),
-            sim: sim_settings(
-                Policy::Paper,
-                args.noise.as_deref().unwrap_or("paper"),
-                drag,
-            )?,
-            policies,
-            ..TrialsSettings::default()
-        };
-        eprintln!(
-            "running {} trials of {} for each of {} ...",
-            settings.n,
-            scene.name,
-            settings
-                .policies
-                .iter()
-                .map(|p| p.name())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-        TrialsFigure::run(&scene, &settings)
-    } else {
-        if args.n.is_some() || args.seed.is_some() || args.policy.is_some() || args.noise.is_some()
-        {
-            return fail(VizError::Settings(
-                "--n, --seed, --policy and --noise run the trials; with --trace the trials are read from the trace".into(),
-            ));
-        }
-        let exp = Experiment::new(&scene, sim_settings(Policy::Paper, "paper", drag)?)?;
-        let mut runs = Vec::new();
-        for spec in &args.trace {
-            let (label, file) = split_trace(spec);
-            let text = match std::fs::read_to_string(file) {
-                Ok(t) => t,
-                Err(e) => {
-                    return fail(VizError::Settings(format!("cannot read trace {file}: {e}")))
-                }
-            };
-            match PolicyTrials::from_trace(&exp, label, &text) {
-                Ok(r) => runs.push(r),
-                Err(VizError::Settings(m)) => {
-                    return fail(VizError::Settings(format!("{file}: {m}")))
-                }
-                Err(e) => return fail(e),
-            }
-        }
-        TrialsFigure::new(&exp, None, runs, TrialsSettings::default().bin_width)
-    };
-    let figure = match figure {
+    let figure = match trials_figure(args, scenario) {
         Ok(f) => f,
-        Err(e) => return fail(e),
+        Err(PlotFailure::Input(e)) => return Err(e),
+        Err(PlotFailure::Figure(e)) => return fail(e),
     };
     match write_figure(&figure, format, out) {
         Ok(()) => {
@@ -235,6 +182,110 @@ pub fn run_trials_plot(
             Ok(0)
         }
         Err(e) => fail(e),
+    }
+}
+
+/// Why the trials figure was not made.
+enum PlotFailure {
+    /// A bad option or scenario (exit 2, reported by `main`).
+    Input(BattingError),
+    /// The figure's own error (its exit code, reported by [`fail`]).
+    Figure(VizError),
+}
+
+impl From<BattingError> for PlotFailure {
+    fn from(e: BattingError) -> Self {
+        PlotFailure::Input(e)
+    }
+}
+
+impl From<VizError> for PlotFailure {
+    fn from(e: VizError) -> Self {
+        PlotFailure::Figure(e)
+    }
+}
+
+/// The trials figure: of the traces given, else of trials run here.
+fn trials_figure(
+    args: &TrialsPlotArgs,
+    scenario: Option<&str>,
+) -> Result<TrialsFigure, PlotFailure> {
+    let scene = scenario_of(args.object.as_deref(), scenario)?;
+    let drag = args.drag.as_deref().unwrap_or("on");
+    if args.trace.is_empty() {
+        run_figure(args, &scene, drag)
+    } else {
+        traced_figure(args, &scene, drag)
+    }
+}
+
+/// Run `--n` trials of each `--policy` (at `--seed`, `--noise` and `drag`) and draw them.
+fn run_figure(
+    args: &TrialsPlotArgs,
+    scene: &Scenario,
+    drag: &str,
+) -> Result<TrialsFigure, PlotFailure> {
+    let policies = parse_policies(args.policy.as_deref().unwrap_or("all"))?;
+    let settings = TrialsSettings {
+        n: args.n.unwrap_or(TrialsSettings::default().n),
+        seed: args.seed.unwrap_or(TrialsSettings::default().seed),
+        sim: sim_settings(
+            Policy::Paper,
+            args.noise.as_deref().unwrap_or("paper"),
+            drag,
+        )?,
+        policies,
+        ..TrialsSettings::default()
+    };
+    eprintln!(
+        "running {} trials of {} for each of {} ...",
+        settings.n,
+        scene.name,
+        settings
+            .policies
+            .iter()
+            .map(|p| p.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(TrialsFigure::run(scene, &settings)?)
+}
+
+/// Draw the `--trace` files (each a column) of runs of `scene` with `drag`; the options that
+/// run trials are refused.
+fn traced_figure(
+    args: &TrialsPlotArgs,
+    scene: &Scenario,
+    drag: &str,
+) -> Result<TrialsFigure, PlotFailure> {
+    if args.n.is_some() || args.seed.is_some() || args.policy.is_some() || args.noise.is_some() {
+        return Err(VizError::Settings(
+            "--n, --seed, --policy and --noise run the trials; with --trace the trials are read from the trace".into(),
+        )
+        .into());
+    }
+    let exp = Experiment::new(scene, sim_settings(Policy::Paper, "paper", drag)?)?;
+    let runs = args
+        .trace
+        .iter()
+        .map(|spec| read_trace(&exp, spec))
+        .collect::<Result<Vec<_>, VizError>>()?;
+    Ok(TrialsFigure::new(
+        &exp,
+        None,
+        runs,
+        TrialsSettings::default().bin_width,
+    )?)
+}
+
+/// One `[LABEL=]FILE` trace read as a column; its errors name the file.
+fn read_trace(exp: &Experiment, spec: &str) -> Result<PolicyTrials, VizError> {
+    let (label, file) = split_trace(spec);
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| VizError::Settings(format!("cannot read trace {file}: {e}")))?;
+    match PolicyTrials::from_trace(exp, label, &text) {
+        Err(VizError::Settings(m)) => Err(VizError::Settings(format!("{file}: {m}"))),
+        r => r,
     }
 }
 
