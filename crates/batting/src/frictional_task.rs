@@ -127,6 +127,23 @@ struct NarrowArc {
     optimum: CurvePoint,
 }
 
+/// The impulse along one direction `û(ψ)` of the relative contact velocity, per unit `|u|`.
+#[derive(Debug, Clone, Copy)]
+struct ImpulseDirection {
+    /// The direction ψ (rad).
+    psi: f64,
+    /// `û(ψ)` (unit).
+    u_hat: Vec2,
+    /// The impulse per unit `|u|` (kg).
+    impulse: Vec2,
+    /// `|I₁|/m_o`: the object's speed change per unit `|u|` (dimensionless).
+    speed: f64,
+    /// The direction of the object's velocity change (unit).
+    d_hat: Vec2,
+    /// How the contact ends.
+    contact_end: FinalContact,
+}
+
 /// ψ of sample `j` (rad): the first point's (all points of a sample share it).
 fn samples_psi(samples: &[Vec<CurvePoint>], j: usize) -> f64 {
     samples[j].first().map_or(f64::NAN, |p| p.psi)
@@ -235,6 +252,64 @@ fn gaps(span: (f64, f64), found: &[[f64; 2]]) -> Vec<[f64; 2]> {
     out
 }
 
+/// The root labels (0, 1) set in a bit mask.
+fn labels(mask: u8) -> impl Iterator<Item = usize> {
+    (0..2).filter(move |r| mask & (1 << r) != 0)
+}
+
+/// The branch-and-bound's first intervals: the elementary intervals of `span` between all
+/// arc ends of `found` (per label) and the bounder's phase-piece boundaries, each with the
+/// labels (bit mask) it is a gap of.
+fn elementary_gaps(
+    bounder: &Bounder,
+    found: &[Vec<[f64; 2]>; 2],
+    span: (f64, f64),
+) -> Vec<([f64; 2], u8)> {
+    let label_gaps = found.each_ref().map(|f| gaps(span, f));
+    let mut cuts: Vec<f64> = vec![span.0, span.1];
+    cuts.extend(label_gaps.iter().flatten().flatten());
+    cuts.extend(bounder.boundaries(span.0, span.1));
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let mut stack = Vec::new();
+    for w in cuts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let mid = 0.5 * (a + b);
+        let mask = (0..2)
+            .filter(|&r| label_gaps[r].iter().any(|g| g[0] <= mid && mid <= g[1]))
+            .fold(0u8, |m, r| m | (1 << r));
+        if mask != 0 && b > a {
+            stack.push(([a, b], mask));
+        }
+    }
+    stack
+}
+
+/// The labels of `mask` left on `[a, b]` once those whose enclosure is empty or proves a
+/// swing constraint violated on the whole box are dropped.
+fn excluded_by_enclosure(bounder: &Bounder, [a, b]: [f64; 2], mut mask: u8) -> u8 {
+    let boxes = bounder.refine(a, b, bounder.enclose(a, b));
+    for root in labels(mask) {
+        let excluded = match boxes[root] {
+            Enclosure::Absent => true,
+            Enclosure::Joint(w) => bounder.swing_excluded(w),
+        };
+        if excluded {
+            mask &= !(1 << root);
+        }
+    }
+    mask
+}
+
+impl ArcSearch {
+    /// Record `psi` as an unproven leaf of every label of `mask`.
+    fn leave_unproven(&mut self, psi: [f64; 2], mask: u8) {
+        for root in labels(mask) {
+            self.unproven.push(ArcSpan { root, psi });
+        }
+    }
+}
+
 /// The frictional task condition at one pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrictionalSolution {
@@ -319,23 +394,48 @@ impl FrictionalPose<'_> {
 
     /// The roots along direction ψ, ascending in speed.
     pub fn points(&self, psi: f64) -> Vec<CurvePoint> {
-        let (e, mu) = self.restitution_friction;
-        let (m, sigma) = self.mass_inertia;
-        let u_hat = self.direction(psi);
-        let Some(f) = frictional_impulse(&self.mobility, self.normal, u_hat, e, mu) else {
+        let Some(dir) = self.impulse_direction(psi) else {
             return Vec::new();
         };
+        let roots = self.direction_roots(&dir);
+        let Some(j_inv) = self.jacobian.try_inverse() else {
+            return Vec::new();
+        };
+        roots
+            .into_iter()
+            .map(|(k, task)| self.curve_point(&dir, &j_inv, k, task))
+            .collect()
+    }
+
+    /// The impulse per unit `|u|` along `û(ψ)` and the velocity change it gives the object;
+    /// `None` where the trace has no end or the change vanishes.
+    fn impulse_direction(&self, psi: f64) -> Option<ImpulseDirection> {
+        let (e, mu) = self.restitution_friction;
+        let (m, _) = self.mass_inertia;
+        let u_hat = self.direction(psi);
+        let f = frictional_impulse(&self.mobility, self.normal, u_hat, e, mu)?;
         let d = f.impulse / m; // velocity change per unit |u|
         let speed = d.norm();
         if speed.is_nan() || speed <= 0.0 {
-            return Vec::new();
+            return None;
         }
-        let d_hat = d / speed;
+        Some(ImpulseDirection {
+            psi,
+            u_hat,
+            impulse: f.impulse,
+            speed,
+            d_hat: d / speed,
+            contact_end: f.final_contact,
+        })
+    }
+
+    /// The task roots along `dir`'s velocity-change ray, with their labels: ballistic roots
+    /// keep their label in the ascending order of all real roots (valid or not), as the
+    /// enclosures ([`enclosure`]) label them; drag roots are numbered as found.
+    fn direction_roots(&self, dir: &ImpulseDirection) -> Vec<(usize, TaskRoot)> {
         let (v0, w0) = self.before;
-        // Ballistic roots keep their label in the ascending order of all real roots (valid
-        // or not), as the enclosures ([`enclosure`]) label them.
-        let roots: Vec<(usize, TaskRoot)> = match self.flight.0 {
-            FlightModel::Ballistic => task_root_set(v0, d_hat, self.q, self.gravity)
+        match self.flight.0 {
+            FlightModel::Ballistic => task_root_set(v0, dir.d_hat, self.q, self.gravity)
                 .as_slice()
                 .iter()
                 .copied()
@@ -343,6 +443,7 @@ impl FrictionalPose<'_> {
                 .filter(|(_, r)| r.is_valid())
                 .collect(),
             model => {
+                let (_, sigma) = self.mass_inertia;
                 let w = self.arm.velocity_limits;
                 let j = self.jacobian;
                 let rho_max = self.object_point_velocity.norm()
@@ -354,52 +455,55 @@ impl FrictionalPose<'_> {
                     q: self.q,
                     velocity_before: v0,
                     spin_before: w0,
-                    normal: d_hat,
-                    spin_per_speed: cross(self.r_o, f.impulse) / sigma / speed,
+                    normal: dir.d_hat,
+                    spin_per_speed: cross(self.r_o, dir.impulse) / sigma / dir.speed,
                 };
                 match self.reach {
-                    Some(cache) => cache.roots(&flight, rho_max * speed),
-                    None => flight.roots(rho_max * speed),
+                    Some(cache) => cache.roots(&flight, rho_max * dir.speed),
+                    None => flight.roots(rho_max * dir.speed),
                 }
                 .into_iter()
                 .enumerate()
                 .collect()
             }
-        };
-        let Some(j_inv) = self.jacobian.try_inverse() else {
-            return Vec::new();
-        };
-        roots
-            .into_iter()
-            .map(|(k, task)| {
-                let rho = task.speed_change / speed;
-                let v_b = self.object_point_velocity - u_hat * rho;
-                let td = j_inv * v_b;
-                let theta_dot = [td.x, td.y];
-                let swing = point_swing(
-                    self.arm,
-                    &self.start,
-                    self.theta,
-                    theta_dot,
-                    self.time_available,
-                );
-                CurvePoint {
-                    psi,
-                    root: k,
-                    theta_dot,
-                    task,
-                    contact_end: f.final_contact,
-                    energy: self
-                        .arm
-                        .energy(self.theta, theta_dot, self.gravity, self.energy_model),
-                    feasible: swing.is_feasible(theta_dot[0]),
-                    margin: swing
-                        .slacks(theta_dot[0])
-                        .into_iter()
-                        .fold(f64::INFINITY, f64::min),
-                }
-            })
-            .collect()
+        }
+    }
+
+    /// The curve point of root `k` (`task`) along `dir`: `θ̇ = J⁻¹(v_o⁻ − ρ û)` with its
+    /// energy, feasibility and margin.
+    fn curve_point(
+        &self,
+        dir: &ImpulseDirection,
+        j_inv: &Matrix2<f64>,
+        k: usize,
+        task: TaskRoot,
+    ) -> CurvePoint {
+        let rho = task.speed_change / dir.speed;
+        let v_b = self.object_point_velocity - dir.u_hat * rho;
+        let td = j_inv * v_b;
+        let theta_dot = [td.x, td.y];
+        let swing = point_swing(
+            self.arm,
+            &self.start,
+            self.theta,
+            theta_dot,
+            self.time_available,
+        );
+        CurvePoint {
+            psi: dir.psi,
+            root: k,
+            theta_dot,
+            task,
+            contact_end: dir.contact_end,
+            energy: self
+                .arm
+                .energy(self.theta, theta_dot, self.gravity, self.energy_model),
+            feasible: swing.is_feasible(theta_dot[0]),
+            margin: swing
+                .slacks(theta_dot[0])
+                .into_iter()
+                .fold(f64::INFINITY, f64::min),
+        }
     }
 
     fn point(&self, psi: f64, root: usize) -> Option<CurvePoint> {
@@ -529,80 +633,63 @@ impl FrictionalPose<'_> {
         span: (f64, f64),
         search: &mut ArcSearch,
     ) -> Vec<NarrowArc> {
-        // Elementary intervals between all arc ends and piece boundaries, each with the labels
-        // (bit mask) it is a gap of.
-        let label_gaps = found.each_ref().map(|f| gaps(span, f));
-        let mut cuts: Vec<f64> = vec![span.0, span.1];
-        cuts.extend(label_gaps.iter().flatten().flatten());
-        cuts.extend(bounder.boundaries(span.0, span.1));
-        cuts.sort_by(f64::total_cmp);
-        cuts.dedup();
-        let mut stack: Vec<([f64; 2], u8)> = Vec::new();
-        for w in cuts.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let mid = 0.5 * (a + b);
-            let mask = (0..2)
-                .filter(|&r| label_gaps[r].iter().any(|g| g[0] <= mid && mid <= g[1]))
-                .fold(0u8, |m, r| m | (1 << r));
-            if mask != 0 && b > a {
-                stack.push(([a, b], mask));
-            }
-        }
+        let mut stack = elementary_gaps(bounder, found, span);
         let mut arcs = Vec::new();
-        while let Some(([a, b], mut mask)) = stack.pop() {
-            let labels = |mask: u8| (0..2).filter(move |r| mask & (1 << r) != 0);
+        while let Some(([a, b], mask)) = stack.pop() {
             if search.boxes >= BRANCH_CAP {
-                for root in labels(mask) {
-                    search.unproven.push(ArcSpan { root, psi: [a, b] });
-                }
+                search.leave_unproven([a, b], mask);
                 continue;
             }
             search.boxes += 1;
-            let boxes = bounder.refine(a, b, bounder.enclose(a, b));
-            for root in labels(mask) {
-                let excluded = match boxes[root] {
-                    Enclosure::Absent => true,
-                    Enclosure::Joint(w) => bounder.swing_excluded(w),
-                };
-                if excluded {
-                    mask &= !(1 << root);
-                }
-            }
+            let mask = excluded_by_enclosure(bounder, [a, b], mask);
             if mask == 0 {
                 continue;
             }
             let mid = 0.5 * (a + b);
-            for p in self.points(mid) {
-                if mask & (1 << p.root) == 0 || !p.feasible {
-                    continue;
-                }
-                let left = self.feasibility_end(p, a);
-                let right = self.feasibility_end(p, b);
-                let arc = self.arc_of(&[left, p, right], p.root);
-                let bit = 1 << p.root;
-                if arc.psi[0] > a {
-                    stack.push(([a, arc.psi[0]], bit));
-                }
-                if arc.psi[1] < b {
-                    stack.push(([arc.psi[1], b], bit));
-                }
-                arcs.push(arc);
-                mask &= !bit;
-            }
+            let mask = self.arcs_at_middle([a, b], mask, &mut stack, &mut arcs);
             // The labels left are infeasible at the middle: halve.
             if mask == 0 {
                 continue;
             }
             if b - a <= BRANCH_TOLERANCE || mid <= a || mid >= b {
-                for root in labels(mask) {
-                    search.unproven.push(ArcSpan { root, psi: [a, b] });
-                }
+                search.leave_unproven([a, b], mask);
                 continue;
             }
             stack.push(([mid, b], mask));
             stack.push(([a, mid], mask));
         }
         arcs
+    }
+
+    /// The labels of `mask` whose point at the middle of `[a, b]` is feasible each start an
+    /// arc (its ends bisected towards `a` and `b`; the rest of the interval pushed on `stack`
+    /// for that label); returns the labels left.
+    fn arcs_at_middle(
+        &self,
+        [a, b]: [f64; 2],
+        mut mask: u8,
+        stack: &mut Vec<([f64; 2], u8)>,
+        arcs: &mut Vec<NarrowArc>,
+    ) -> u8 {
+        let mid = 0.5 * (a + b);
+        for p in self.points(mid) {
+            if mask & (1 << p.root) == 0 || !p.feasible {
+                continue;
+            }
+            let left = self.feasibility_end(p, a);
+            let right = self.feasibility_end(p, b);
+            let arc = self.arc_of(&[left, p, right], p.root);
+            let bit = 1 << p.root;
+            if arc.psi[0] > a {
+                stack.push(([a, arc.psi[0]], bit));
+            }
+            if arc.psi[1] < b {
+                stack.push(([arc.psi[1], b], bit));
+            }
+            arcs.push(arc);
+            mask &= !bit;
+        }
+        mask
     }
 
     /// The last feasible point from feasible `inside` towards ψ = `toward`: bisection in ψ;

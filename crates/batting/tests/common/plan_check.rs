@@ -142,48 +142,74 @@ pub fn check_intervals_dense(
     Ok(())
 }
 
+/// `got` equals `want` to `tol` (and is finite), else a failure naming `what`.
+fn close(what: &str, got: f64, want: f64, tol: f64) -> Result<(), String> {
+    if (got - want).abs() <= tol && got.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("{what}: got {got}, want {want} (tolerance {tol})"))
+    }
+}
+
+/// The object at the hit time, eq. (11), written out again.
+struct ObjectAtHit {
+    /// Centre of mass (m).
+    o: Vec2,
+    /// Orientation (rad).
+    angle: f64,
+    /// Velocity (m/s).
+    v: Vec2,
+    /// Spin (rad/s).
+    w: f64,
+}
+
 /// Check a plan against the physics, independently of the planner. Returns the first failure.
 pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
-    let pr = &s.problem;
-    let arm = &pr.arm;
-    let g = pr.gravity;
-    let fail = |what: &str, got: f64, want: f64, tol: f64| -> Result<(), String> {
-        if (got - want).abs() <= tol && got.is_finite() {
-            Ok(())
-        } else {
-            Err(format!("{what}: got {got}, want {want} (tolerance {tol})"))
-        }
-    };
-    // Object at impact, eq. (11).
+    let obj = check_object_at_impact(s, plan)?;
+    check_contact_on_boundary(&s.problem, plan, &obj)?;
+    check_pose(&s.problem.arm, plan)?;
+    let out = check_impact(&s.problem, plan, &obj)?;
+    check_flight_to_target(&s.problem, plan, &obj, out.object_velocity)?;
+    let sw = check_swing(s, plan)?;
+    check_swing_profile(&s.problem.arm, plan)?;
+    check_energy_and_intervals(&s.problem, plan, &sw)
+}
+
+/// The plan's object at impact is eq. (11)'s.
+fn check_object_at_impact(s: &Scenario, plan: &Plan) -> Result<ObjectAtHit, String> {
     let (o, angle, v, w) = object_at(s, plan.hit_time);
     let oi = &plan.object_at_impact;
-    fail("object x", oi.position.x, o.x, EXACT)?;
-    fail("object y", oi.position.y, o.y, EXACT)?;
-    fail("object angle", oi.angle, angle, EXACT)?;
-    fail("object vx", oi.velocity.x, v.x, EXACT)?;
-    fail("object vy", oi.velocity.y, v.y, EXACT)?;
-    fail("object spin", oi.angular_velocity, w, EXACT)?;
-    // The contact is on the boundary and the bat's line supports the object there.
+    close("object x", oi.position.x, o.x, EXACT)?;
+    close("object y", oi.position.y, o.y, EXACT)?;
+    close("object angle", oi.angle, angle, EXACT)?;
+    close("object vx", oi.velocity.x, v.x, EXACT)?;
+    close("object vy", oi.velocity.y, v.y, EXACT)?;
+    close("object spin", oi.angular_velocity, w, EXACT)?;
+    Ok(ObjectAtHit { o, angle, v, w })
+}
+
+/// The contact is on the boundary and the bat's line supports the object there.
+fn check_contact_on_boundary(pr: &Problem, plan: &Plan, obj: &ObjectAtHit) -> Result<(), String> {
     let p = plan.contact_point;
     let n = plan.contact_normal;
-    fail("|n|", n.norm(), 1.0, 1e-12)?;
-    let rb = rot(-angle, p - o);
-    let nb = rot(-angle, n);
+    close("|n|", n.norm(), 1.0, 1e-12)?;
+    let rb = rot(-obj.angle, p - obj.o);
+    let nb = rot(-obj.angle, n);
     match &pr.object.shape {
         ObjectShape::Ellipse(e) => {
             let [a, b] = e.semi_axes;
-            fail(
+            close(
                 "contact on the ellipse",
                 (rb.x / a).powi(2) + (rb.y / b).powi(2),
                 1.0,
                 1e-9,
             )?;
             let support = -((a * nb.x).powi(2) + (b * nb.y).powi(2)).sqrt();
-            fail("bat line supports the ellipse", nb.dot(&rb), support, 1e-9)?;
+            close("bat line supports the ellipse", nb.dot(&rb), support, 1e-9)?;
         }
         ObjectShape::Circle(c) => {
-            fail("contact on the circle", rb.norm(), c.radius, 1e-9)?;
-            fail("normal through the centre", nb.dot(&rb), -c.radius, 1e-9)?;
+            close("contact on the circle", rb.norm(), c.radius, 1e-9)?;
+            close("normal through the centre", nb.dot(&rb), -c.radius, 1e-9)?;
         }
         ObjectShape::Polygon(poly) => {
             let support = poly
@@ -191,7 +217,7 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
                 .iter()
                 .map(|q| nb.dot(q))
                 .fold(f64::INFINITY, f64::min);
-            fail("bat line supports the polygon", nb.dot(&rb), support, 1e-9)?;
+            close("bat line supports the polygon", nb.dot(&rb), support, 1e-9)?;
             let k = poly.vertices.len();
             let on_edge = (0..k).any(|i| {
                 let (a, b) = (poly.vertices[i], poly.vertices[(i + 1) % k]);
@@ -203,18 +229,24 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
             }
         }
     }
-    // The pose: (16)-(18), the ranges and the face.
+    Ok(())
+}
+
+/// The pose: (16)-(18), the ranges and the face.
+fn check_pose(arm: &ArmParams, plan: &Plan) -> Result<(), String> {
+    let p = plan.contact_point;
+    let n = plan.contact_normal;
     let th = plan.theta;
     let l1h = unit(th[0]);
     let l2h = unit(th[0] + th[1]);
-    fail("(16) n·l̂₂", n.dot(&l2h), 0.0, 1e-12)?;
-    fail("(17) n·(p − J₂)", n.dot(&(p - l1h * arm.l1)), 0.0, 1e-12)?;
+    close("(16) n·l̂₂", n.dot(&l2h), 0.0, 1e-12)?;
+    close("(17) n·(p − J₂)", n.dot(&(p - l1h * arm.l1)), 0.0, 1e-12)?;
     let a = l2h.dot(&(p - l1h * arm.l1));
     if !(a > arm.l2 && a <= arm.l2 + arm.lb) {
         return Err(format!("(18): a = {a} is off the bat"));
     }
-    fail("bat_distance", plan.bat_distance, a, 1e-12)?;
-    fail(
+    close("bat_distance", plan.bat_distance, a, 1e-12)?;
+    close(
         "face normal",
         (perp(l2h) * plan.face.sign() - n).norm(),
         0.0,
@@ -226,7 +258,20 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
             return Err(format!("θ{} = {} outside {r:?}", k + 1, th[k]));
         }
     }
-    // The impact, recomputed under the same model, and its physics.
+    Ok(())
+}
+
+/// The impact, recomputed under the same model, and its physics: an approaching contact,
+/// `ΔV = I n/m`, and the required normal batting velocity from the speed change with `W`
+/// built here. Returns the recomputed impact.
+fn check_impact(
+    pr: &Problem,
+    plan: &Plan,
+    obj: &ObjectAtHit,
+) -> Result<batting::impact::ImpactOutcome, String> {
+    let arm = &pr.arm;
+    let (o, v, w) = (obj.o, obj.v, obj.w);
+    let (p, n, th) = (plan.contact_point, plan.contact_normal, plan.theta);
     let object = ImpactObject {
         mass: pr.object.mass,
         inertia: pr.object.inertia,
@@ -245,7 +290,7 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
         pr.restitution,
         model,
     );
-    fail(
+    close(
         "impulse",
         plan.impact.normal.impulse,
         out.normal.impulse,
@@ -257,45 +302,61 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
             out.normal.normal_velocity_before, out.normal.impulse
         ));
     }
-    fail(
+    close(
         "V⁺ x",
         plan.impact.object_velocity.x,
         out.object_velocity.x,
         1e-12,
     )?;
-    fail(
+    close(
         "V⁺ y",
         plan.impact.object_velocity.y,
         out.object_velocity.y,
         1e-12,
     )?;
     let dv = out.object_velocity - v - n * (out.normal.impulse / pr.object.mass);
-    fail("ΔV = I n/m", dv.norm(), 0.0, 1e-12)?;
-    // The required normal batting velocity, from the speed change with W built here.
+    close("ΔV = I n/m", dv.norm(), 0.0, 1e-12)?;
     let wmat =
         body_mobility(pr.object.mass, pr.object.inertia, p - o) + arm_share(arm, th, p, model);
     let nwn = n.dot(&(wmat * n));
     let c = (out.object_velocity - v).dot(&n);
     let von = n.dot(&(v + perp(p - o) * w));
     let vbn = von + c * pr.object.mass * nwn / (1.0 + pr.restitution);
-    fail("v_bn", plan.normal_batting_velocity, vbn, 1e-9)?;
+    close("v_bn", plan.normal_batting_velocity, vbn, 1e-9)?;
     let vb = link2_point_velocity(arm, th, plan.theta_dot, p);
-    fail("n̂ᵀJθ̇ = v_bn", n.dot(&vb), vbn, 1e-9)?;
-    // The flight passes through the target.
-    let (t, miss) = miss_at_target_x(o, out.object_velocity, g, pr.target)
+    close("n̂ᵀJθ̇ = v_bn", n.dot(&vb), vbn, 1e-9)?;
+    Ok(out)
+}
+
+/// The flight from the impact with `velocity_after` (m/s) passes through the target, when
+/// the plan says.
+fn check_flight_to_target(
+    pr: &Problem,
+    plan: &Plan,
+    obj: &ObjectAtHit,
+    velocity_after: Vec2,
+) -> Result<(), String> {
+    let (t, miss) = miss_at_target_x(obj.o, velocity_after, pr.gravity, pr.target)
         .ok_or_else(|| "the object never reaches the target's x".to_string())?;
-    fail("miss at the target", miss, 0.0, TARGET_TOL)?;
-    fail("arrival time", plan.arrival_time, plan.hit_time + t, 1e-7)?;
-    fail(
+    close("miss at the target", miss, 0.0, TARGET_TOL)?;
+    close("arrival time", plan.arrival_time, plan.hit_time + t, 1e-7)?;
+    close(
         "reported miss distance",
         plan.miss_distance,
         0.0,
         TARGET_TOL,
-    )?;
-    // The swing (NOTES §3), re-derived.
+    )
+}
+
+/// The swing (NOTES §3), re-derived: the state on the velocity line and feasible, the
+/// timing's formulas, (27′), (29) and (30), and the start after planning. Returns the swing.
+fn check_swing(s: &Scenario, plan: &Plan) -> Result<Swing, String> {
+    let pr = &s.problem;
+    let arm = &pr.arm;
+    let th = plan.theta;
     let sw = plan_swing(s, plan);
     let td = plan.theta_dot;
-    fail("θ̇₂ on the velocity line", td[1], sw.w2(td[0]), 1e-9)?;
+    close("θ̇₂ on the velocity line", td[1], sw.w2(td[0]), 1e-9)?;
     let viol = sw.violations(td[0]);
     if !viol.is_empty() {
         return Err(format!("the chosen state violates {viol:?}"));
@@ -304,15 +365,15 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
     let t1 = sw.delta[0] / td[0];
     let t2 = sw.delta[1] / td[1];
     let (lo, hi) = sw.tau1_window(td[0]);
-    fail("τ₁ = (L + U)/2", tm.tau1, 0.5 * (lo + hi), 1e-12)?;
-    fail("τ = T₁ + τ₁/2", tm.tau, t1 + 0.5 * tm.tau1, 1e-12)?;
-    fail(
+    close("τ₁ = (L + U)/2", tm.tau1, 0.5 * (lo + hi), 1e-12)?;
+    close("τ = T₁ + τ₁/2", tm.tau, t1 + 0.5 * tm.tau1, 1e-12)?;
+    close(
         "τ₂ = τ₁ + 2(T₁ − T₂)",
         tm.tau2,
         tm.tau1 + 2.0 * (t1 - t2),
         1e-12,
     )?;
-    fail(
+    close(
         "motion start",
         plan.motion_start_time,
         plan.hit_time - tm.tau,
@@ -340,12 +401,12 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
         if td[k].abs() > arm.velocity_limits[k] + CONSTRAINT_SLACK {
             return Err(format!("|θ̇{}| = {} over its limit", k + 1, td[k].abs()));
         }
-        fail("θ̈_k τ_k = θ̇_k", acc * taus[k], td[k], 1e-9)?;
+        close("θ̈_k τ_k = θ̇_k", acc * taus[k], td[k], 1e-9)?;
         // (27′) by integrating the bang-coast profile here.
         let reached = arm.initial_angles[k]
             + 0.5 * acc * taus[k] * taus[k]
             + acc * taus[k] * (tm.tau - taus[k]);
-        fail("(27′) displacement", reached, th[k], 1e-9)?;
+        close("(27′) displacement", reached, th[k], 1e-9)?;
     }
     if tm.tau > sw.available + CONSTRAINT_SLACK {
         return Err(format!(
@@ -356,11 +417,16 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
     if plan.motion_start_time < s.throw_time + pr.settings.planning_latency - CONSTRAINT_SLACK {
         return Err("the swing starts before planning ends".into());
     }
-    // The library's profile reaches the pose and velocity at impact and stays in range.
+    Ok(sw)
+}
+
+/// The library's profile reaches the pose and velocity at impact and stays in range.
+fn check_swing_profile(arm: &ArmParams, plan: &Plan) -> Result<(), String> {
+    let (th, td, tm) = (plan.theta, plan.theta_dot, &plan.timing);
     let (th_end, rate_end, _) = batting::motion::swing_state(arm.initial_angles, tm, tm.tau);
     for k in 0..2 {
-        fail("swing_state θ at impact", th_end[k], th[k], 1e-9)?;
-        fail("swing_state θ̇ at impact", rate_end[k], td[k], 1e-9)?;
+        close("swing_state θ at impact", th_end[k], th[k], 1e-9)?;
+        close("swing_state θ̇ at impact", rate_end[k], td[k], 1e-9)?;
     }
     for i in 0..=50 {
         let (q, _, _) =
@@ -372,11 +438,21 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
             }
         }
     }
-    // The energy.
-    let e_ours = energy(arm, th, td, g, pr.settings.energy_model);
-    fail("energy", plan.energy, e_ours, 1e-9)?;
-    // The feasible intervals at this pose are tight, cover the chosen θ̇₁, and agree with a
-    // dense grid.
+    Ok(())
+}
+
+/// The energy, and the feasible intervals at this pose: tight, covering the chosen θ̇₁, and
+/// agreeing with a dense grid.
+fn check_energy_and_intervals(pr: &Problem, plan: &Plan, sw: &Swing) -> Result<(), String> {
+    let td = plan.theta_dot;
+    let e_ours = energy(
+        &pr.arm,
+        plan.theta,
+        td,
+        pr.gravity,
+        pr.settings.energy_model,
+    );
+    close("energy", plan.energy, e_ours, 1e-9)?;
     let ivs: Vec<(f64, f64)> = plan
         .feasible_theta1_dot
         .iter()
@@ -386,10 +462,9 @@ pub fn verify_plan(s: &Scenario, plan: &Plan) -> Result<(), String> {
         return Err(format!("θ̇₁ = {} is outside its intervals {ivs:?}", td[0]));
     }
     for &(a, b) in &ivs {
-        check_interval_tight(&sw, a, b)?;
+        check_interval_tight(sw, a, b)?;
     }
-    check_intervals_dense(&sw, &ivs, 4000)?;
-    Ok(())
+    check_intervals_dense(sw, &ivs, 4000)
 }
 
 /// A state found by the search: energy (J), θ (rad), θ̇ (rad/s).
@@ -499,6 +574,39 @@ impl Search<'_> {
 const ZOOM_LEVELS: usize = 5;
 const ZOOM_SAMPLES: usize = 100;
 
+/// The search's running best: the lowest-energy state and where it was found.
+struct Best {
+    /// Lowest energy found (J), with its θ and θ̇.
+    state: Option<State>,
+    /// Its patch index and contact parameter.
+    contact: Option<(usize, f64)>,
+}
+
+impl Best {
+    /// Keep `r` (found at contact `at`) when it is lower than the best so far.
+    fn offer(&mut self, r: Option<State>, at: (usize, f64)) {
+        if let Some(r) = r {
+            if self.state.map(|b| r.0 < b.0).unwrap_or(true) {
+                self.state = Some(r);
+                self.contact = Some(at);
+            }
+        }
+    }
+}
+
+/// A contact parameter to zoom around: patch, parameter, half-width of the window, energy (J).
+type Centre = (usize, f64, f64, f64);
+
+/// The random part of the search: the generator and the random feasible states drawn.
+struct Draws {
+    /// The generator (seeded).
+    rng: Pcg64Mcg,
+    /// Lowest energy among random feasible states (J), and how many were drawn.
+    random: (f64, usize),
+    /// Feasible (contact, pose, root) states found.
+    feasible_states: usize,
+}
+
 /// An independent minimum-energy search at one hit time: `samples` contact parameters spread
 /// evenly over the object's hull patches, each evaluated by [`Search::contact`]; then dense
 /// re-sampling (zooming, not bisection) around every sample that ends a feasible run and around
@@ -525,38 +633,62 @@ pub fn brute_force(
     };
     let patches = problem.object.shape.as_shape().patches();
     let per_patch = (samples / patches.len()).max(1);
-    let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    let mut random = (f64::INFINITY, 0usize);
-    let mut feasible_states = 0;
-    let mut best: Option<State> = None;
-    let mut best_contact = None;
-    let mut offer = |r: Option<State>, at: (usize, f64), best: &mut Option<State>| {
-        if let Some(r) = r {
-            if best.map(|b| r.0 < b.0).unwrap_or(true) {
-                *best = Some(r);
-                best_contact = Some(at);
-            }
-        }
+    let mut draws = Draws {
+        rng: Pcg64Mcg::seed_from_u64(seed),
+        random: (f64::INFINITY, 0usize),
+        feasible_states: 0,
     };
-    let mut centres: Vec<(usize, f64, f64, f64)> = Vec::new(); // patch, s, half-width, energy
-    for (pi, patch) in patches.iter().enumerate() {
+    let mut best = Best {
+        state: None,
+        contact: None,
+    };
+    let mut centres: Vec<Centre> = Vec::new();
+    for pi in 0..patches.len() {
+        centres.extend(search.scan_patch(pi, per_patch, per_interval, &mut draws, &mut best));
+    }
+    for centre in centres {
+        search.zoom(centre, &mut draws.rng, &mut best);
+    }
+    BruteForce {
+        best: best.state,
+        random_min: draws.random.0,
+        feasible_states: draws.feasible_states,
+        random_states: draws.random.1,
+        best_contact: best.contact,
+    }
+}
+
+impl Search<'_> {
+    /// Patch `pi`: `per_patch` evenly spaced contacts, then `per_patch/4` random ones (each
+    /// with `per_interval` random θ̇₁ per feasible piece); returns the centres to zoom around:
+    /// every sample that ends a feasible run and the 8 best samples.
+    fn scan_patch(
+        &self,
+        pi: usize,
+        per_patch: usize,
+        per_interval: usize,
+        draws: &mut Draws,
+        best: &mut Best,
+    ) -> Vec<Centre> {
+        let patch = &self.problem.object.shape.as_shape().patches()[pi];
         let (lo, hi, periodic) = patch.parameter_range();
         let h = (hi - lo) / per_patch as f64;
         let row: Vec<Option<State>> = (0..per_patch)
             .map(|k| {
-                search.contact(
+                self.contact(
                     pi,
                     lo + h * (k as f64 + 0.5),
                     per_interval,
-                    &mut rng,
-                    &mut random,
-                    &mut feasible_states,
+                    &mut draws.rng,
+                    &mut draws.random,
+                    &mut draws.feasible_states,
                 )
             })
             .collect();
+        let mut centres = Vec::new();
         for (k, r) in row.iter().enumerate() {
             let sp = lo + h * (k as f64 + 0.5);
-            offer(*r, (pi, sp), &mut best);
+            best.offer(*r, (pi, sp));
             let Some((e, ..)) = r else { continue };
             let neighbour = |j: isize| -> Option<bool> {
                 if (0..per_patch as isize).contains(&j) {
@@ -576,16 +708,16 @@ pub fn brute_force(
         }
         // Random contact parameters, with random θ̇₁ in their feasible pieces.
         for _ in 0..per_patch / 4 {
-            let sp = rng.random_range(lo..hi);
-            let r = search.contact(
+            let sp = draws.rng.random_range(lo..hi);
+            let r = self.contact(
                 pi,
                 sp,
                 per_interval,
-                &mut rng,
-                &mut random,
-                &mut feasible_states,
+                &mut draws.rng,
+                &mut draws.random,
+                &mut draws.feasible_states,
             );
-            offer(r, (pi, sp), &mut best);
+            best.offer(r, (pi, sp));
         }
         let mut ranked: Vec<(usize, f64)> = row
             .iter()
@@ -596,11 +728,18 @@ pub fn brute_force(
         for &(k, e) in ranked.iter().take(8) {
             centres.push((pi, lo + h * (k as f64 + 0.5), h, e));
         }
+        centres
     }
-    let mut dummy = (f64::INFINITY, 0usize);
-    let mut dummy_count = 0;
-    for (pi, mut centre, mut half, _) in centres {
-        let (lo, hi, periodic) = patches[pi].parameter_range();
+
+    /// [`ZOOM_LEVELS`] levels of [`ZOOM_SAMPLES`] contacts around `centre`, each level
+    /// centred on the previous level's best and 50× narrower; stops where a level finds
+    /// nothing feasible.
+    fn zoom(&self, (pi, mut centre, mut half, _): Centre, rng: &mut Pcg64Mcg, best: &mut Best) {
+        let patch = &self.problem.object.shape.as_shape().patches()[pi];
+        let (lo, hi, periodic) = patch.parameter_range();
+        // Zoomed contacts draw no random states and are not counted.
+        let mut dummy = (f64::INFINITY, 0usize);
+        let mut dummy_count = 0;
         for _ in 0..ZOOM_LEVELS {
             let mut level_best: Option<(f64, f64)> = None;
             for k in 0..=ZOOM_SAMPLES {
@@ -608,8 +747,8 @@ pub fn brute_force(
                 if !periodic {
                     sp = sp.clamp(lo, hi);
                 }
-                let r = search.contact(pi, sp, 0, &mut rng, &mut dummy, &mut dummy_count);
-                offer(r, (pi, sp), &mut best);
+                let r = self.contact(pi, sp, 0, rng, &mut dummy, &mut dummy_count);
+                best.offer(r, (pi, sp));
                 if let Some((e, ..)) = r {
                     if level_best.map(|b| e < b.1).unwrap_or(true) {
                         level_best = Some((sp, e));
@@ -620,12 +759,5 @@ pub fn brute_force(
             centre = sp;
             half = 2.0 * half / ZOOM_SAMPLES as f64;
         }
-    }
-    BruteForce {
-        best,
-        random_min: random.0,
-        feasible_states,
-        random_states: random.1,
-        best_contact,
     }
 }
