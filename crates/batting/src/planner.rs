@@ -347,6 +347,58 @@ struct HitRows {
     proven_infeasible: bool,
 }
 
+impl HitRows {
+    /// Sample this hit time for the scan into `scan`'s rows (with the displacement prefilter),
+    /// adding the counts to `total`; the number of feasible samples. With one, the rows become
+    /// this slot's (its old ones go to `scan`); without, they stay in `scan` for the next hit
+    /// time and this slot is sampled again only if the refinement gets here (its counts read 0
+    /// feasible, as sampled).
+    fn take_scan(
+        &mut self,
+        ctx: &HitTime,
+        boundary: &BoundarySamples,
+        scan: &mut SampledRows,
+        total: &mut StageCounts,
+    ) -> usize {
+        ctx.sample_rows_into(boundary, true, scan);
+        total.merge(&scan.counts);
+        let feasible = scan.counts.feasible();
+        if feasible > 0 {
+            std::mem::swap(&mut self.sampled, scan);
+            self.sampled_with_prefilter = true;
+        } else {
+            self.sampled.counts = StageCounts::default();
+        }
+        feasible
+    }
+}
+
+/// The object's state a plan starts from and the time (s) it holds at.
+#[derive(Clone, Copy)]
+struct PlanningInstant<'a> {
+    state: &'a ObjectState,
+    /// The time of `state` (s); planning starts then.
+    now: f64,
+}
+
+/// The counts of one plan's search over hit times (the scan, then the refinement).
+#[derive(Default)]
+struct PlanSearch {
+    /// Hit times looked at by the scan.
+    scanned: usize,
+    /// Hit times in reach: the workspace's `hits[..in_reach]`.
+    in_reach: usize,
+    /// Hit times in reach proven to have no feasible state before sampling (not sampled).
+    proven: usize,
+    /// Hit times sampled, then proven before their refinement.
+    proven_after_sampling: usize,
+    /// The stage counts of the scan's samples (of the refinement, for a fixed hit time).
+    total: StageCounts,
+    /// The hit time refined first (its index in `hits`) and whether its feasible samples met
+    /// `min_feasible_states`.
+    first: Option<(usize, bool)>,
+}
+
 /// What [`Problem::plan_core`] found: a plan (its feasible θ̇₁ intervals beside it) or why
 /// there is none.
 #[allow(clippy::large_enum_variant)] // boxing it would allocate on every plan
@@ -2572,7 +2624,6 @@ impl Problem {
         now: f64,
         ws: &mut Workspace,
     ) -> CoreOutcome {
-        let fixed = self.settings.hit_time.is_some();
         let deadline = Deadline::new(self.settings.budget_us);
         if ws.boundary.is_none() {
             ws.boundary = Some(BoundarySamples::new(self));
@@ -2589,75 +2640,93 @@ impl Problem {
         let Some(boundary) = boundary.as_ref() else {
             unreachable!("filled above")
         };
-        let mut scanned = 0;
-        // The hit times in reach are hits[..in_reach], each with its scan's samples (kept for
-        // the refinement).
-        let mut in_reach = 0;
-        let mut proven = 0; // hit times in reach proven to have no feasible state, not sampled
-        let mut proven_after_sampling = 0; // sampled, then proven before their refinement
-        let mut total = StageCounts::default();
+        let at = PlanningInstant { state, now };
+        let mut search = self.scan_hit_times(at, &deadline, boundary, hits, scan);
+        if let Some(planned) =
+            self.refine_in_order(at, &deadline, boundary, hits, scratch, &mut search)
+        {
+            return planned;
+        }
+        CoreOutcome::Infeasible(self.no_plan(&deadline, search))
+    }
+
+    /// The scan (Algorithm 1's first pass): every hit time from `at.now` until the object
+    /// leaves reach, or until one has at least `min_feasible_states` feasible samples. Hit
+    /// times in reach fill `hits[..in_reach]`, each with its scan's samples (kept for the
+    /// refinement) or proven to have no feasible state.
+    fn scan_hit_times(
+        &self,
+        at: PlanningInstant,
+        deadline: &Deadline,
+        boundary: &BoundarySamples,
+        hits: &mut Vec<HitRows>,
+        scan: &mut SampledRows,
+    ) -> PlanSearch {
+        let fixed = self.settings.hit_time.is_some();
+        let mut search = PlanSearch::default();
         let mut fallback: Option<(usize, usize)> = None; // (feasible, index in hits)
-        let mut chosen: Option<(usize, bool)> = None;
-        for h in self.hit_time_iter(now) {
+        for h in self.hit_time_iter(at.now) {
             if deadline.expired() {
                 break;
             }
-            scanned += 1;
-            let ctx = HitTime::new(self, state, now, h);
+            search.scanned += 1;
+            let ctx = HitTime::new(self, at.state, at.now, h);
             if !ctx.in_reach() {
-                if in_reach > 0 {
+                if search.in_reach > 0 {
                     break; // beyond reach for good: t_e passed (Algorithm 1 line 4)
                 }
                 continue;
             }
-            if in_reach == hits.len() {
+            if search.in_reach == hits.len() {
                 hits.push(HitRows::default());
             }
-            let slot = &mut hits[in_reach];
-            let index = in_reach;
-            in_reach += 1;
+            let index = search.in_reach;
+            search.in_reach += 1;
+            let slot = &mut hits[index];
             slot.hit_time = h;
             slot.sampled_with_prefilter = false;
             slot.proven_infeasible = false;
             if fixed {
-                chosen = Some((0, true)); // the refinement below counts its candidates
-                break;
+                search.first = Some((0, true)); // the refinement counts its candidates
+                return search;
             }
             // A hit time proven to have no feasible state at any contact (planner/task_bound.rs)
             // is not sampled: no sample there could be feasible, so the choice is unchanged.
             if !ctx.task_speed_possible() {
                 slot.proven_infeasible = true;
-                proven += 1;
+                search.proven += 1;
                 continue;
             }
-            ctx.sample_rows_into(boundary, true, scan);
-            total.merge(&scan.counts);
-            let feasible = scan.counts.feasible();
-            if feasible > 0 {
-                std::mem::swap(&mut slot.sampled, scan);
-                slot.sampled_with_prefilter = true;
-            } else {
-                // No feasible sample: the rows are left in `scan` for the next hit time, and
-                // the refinement below samples this one again (without the prefilter, which
-                // its refinement would undo anyway) only if it gets here. Its counts read 0
-                // feasible, as sampled.
-                slot.sampled.counts = StageCounts::default();
-            }
+            let feasible = slot.take_scan(&ctx, boundary, scan, &mut search.total);
             if feasible >= self.settings.min_feasible_states.max(1) {
-                chosen = Some((index, true));
-                break;
+                search.first = Some((index, true));
+                return search;
             }
             if feasible > 0 && fallback.map(|(n, _)| feasible > n).unwrap_or(true) {
                 fallback = Some((feasible, index));
             }
         }
-        let first = chosen.or(fallback.map(|(_, i)| (i, false)));
-        // The chosen hit time first; if its refinement finds nothing, or no sample was feasible
-        // anywhere, every hit time in reach is refined in turn: feasible sets narrower than the
-        // sampling step are found only by the refinement's margin climbing.
-        let first_index = first.map(|f| f.0);
-        let order = first.into_iter().chain(
-            (0..in_reach)
+        search.first = fallback.map(|(_, i)| (i, false));
+        search
+    }
+
+    /// The refinement: the chosen hit time first; if its refinement finds nothing, or no
+    /// sample was feasible anywhere, every hit time in reach in turn (feasible sets narrower
+    /// than the sampling step are found only by the refinement's margin climbing). The first
+    /// plan found, or `None` (then `search` counts the hit times proven before refinement).
+    fn refine_in_order(
+        &self,
+        at: PlanningInstant,
+        deadline: &Deadline,
+        boundary: &BoundarySamples,
+        hits: &mut [HitRows],
+        scratch: &mut RefineScratch,
+        search: &mut PlanSearch,
+    ) -> Option<CoreOutcome> {
+        let fixed = self.settings.hit_time.is_some();
+        let first_index = search.first.map(|f| f.0);
+        let order = search.first.into_iter().chain(
+            (0..search.in_reach)
                 .filter(move |i| Some(*i) != first_index)
                 .map(|i| (i, false)),
         );
@@ -2670,53 +2739,59 @@ impl Problem {
             if slot.proven_infeasible {
                 continue;
             }
-            let ctx = HitTime::new(self, state, now, slot.hit_time);
+            let ctx = HitTime::new(self, at.state, at.now, slot.hit_time);
             // Before refining a hit time without a feasible sample (the worst case's cost), the
             // costlier proof with the arm's exact side (planner/task_bound.rs): a hit time it
             // excludes has no feasible state at any contact, so refining it could find nothing.
             if !fixed && slot.sampled.counts.feasible() == 0 && !ctx.task_swing_possible() {
                 slot.proven_infeasible = true;
-                proven_after_sampling += 1;
+                search.proven_after_sampling += 1;
                 continue;
             }
             if !slot.sampled_with_prefilter {
                 ctx.sample_rows_into(boundary, false, &mut slot.sampled);
             }
-            let (best, counts) = ctx.refine_rows(&mut slot.sampled, &deadline, scratch);
+            let (best, counts) = ctx.refine_rows(&mut slot.sampled, deadline, scratch);
             if fixed {
-                total = counts.clone();
+                search.total = counts.clone();
             }
-            if let Some(c) = best {
-                if let Some(mut plan) = self.plan_at(&ctx, &c, counts, scanned, threshold_met) {
-                    if self.settings.budget_us.is_some() {
-                        plan.budget_exhausted = Some(deadline.expired());
-                    }
-                    return CoreOutcome::Planned(plan, c.intervals, (c.branch, c.root));
+            let Some(c) = best else {
+                continue;
+            };
+            if let Some(mut plan) = self.plan_at(&ctx, &c, counts, search.scanned, threshold_met) {
+                if self.settings.budget_us.is_some() {
+                    plan.budget_exhausted = Some(deadline.expired());
                 }
+                return Some(CoreOutcome::Planned(plan, c.intervals, (c.branch, c.root)));
             }
         }
+        None
+    }
+
+    /// Why no plan was found, with the search's counts.
+    fn no_plan(&self, deadline: &Deadline, search: PlanSearch) -> NoPlan {
         let reason = if deadline.expired() {
             NoPlanReason::BudgetExhausted(self.settings.budget_us.unwrap_or(0.0))
-        } else if in_reach == 0 {
+        } else if search.in_reach == 0 {
             NoPlanReason::NeverInReach
-        } else if proven == in_reach {
+        } else if search.proven == search.in_reach {
             NoPlanReason::ProvenInfeasible
         } else {
             let worst = Stage::ALL[..7]
                 .iter()
-                .max_by_key(|s| total.counts[**s as usize])
+                .max_by_key(|s| search.total.counts[**s as usize])
                 .copied()
                 .unwrap_or(Stage::Reachability);
             NoPlanReason::NoFeasibleState(worst)
         };
-        CoreOutcome::Infeasible(NoPlan {
+        NoPlan {
             reason,
-            hit_times_scanned: scanned,
-            hit_times_in_reach: in_reach,
-            hit_times_proven_infeasible: proven,
-            hit_times_proven_after_sampling: proven_after_sampling,
-            counts: total,
-        })
+            hit_times_scanned: search.scanned,
+            hit_times_in_reach: search.in_reach,
+            hit_times_proven_infeasible: search.proven,
+            hit_times_proven_after_sampling: search.proven_after_sampling,
+            counts: search.total,
+        }
     }
 
     pub(crate) fn build_plan(
@@ -2745,72 +2820,8 @@ impl Problem {
         let (theta1_dot, energy) = c.optimum?;
         let theta_dot = [theta1_dot, c.swing.line.theta2_dot(theta1_dot)];
         let timing = c.swing.timing(theta1_dot)?;
-        let object = ImpactObject {
-            mass: self.object.mass,
-            inertia: self.object.inertia,
-            position: ctx.object.position,
-            velocity: ctx.object.velocity,
-            angular_velocity: ctx.object.angular_velocity,
-        };
-        let (impact, friction) = if self.settings.impact_model == ImpactModel::Frictional {
-            let (w, v_b) = arm_contact(
-                &self.arm,
-                c.pose.theta,
-                theta_dot,
-                &object,
-                c.point,
-                ImpactModel::Rigid,
-            );
-            let f = arm_impact_with_friction(
-                &self.arm,
-                c.pose.theta,
-                theta_dot,
-                &object,
-                c.point,
-                c.normal,
-                self.restitution,
-                self.settings.friction,
-            )?;
-            (
-                f.as_impact_outcome(w, c.normal, v_b, self.restitution),
-                Some(PlannedFriction {
-                    friction: self.settings.friction,
-                    tangential_impulse: f.impulse.tangential_impulse,
-                    contact_end: f.impulse.final_contact,
-                }),
-            )
-        } else {
-            let impact = arm_impact(
-                &self.arm,
-                c.pose.theta,
-                theta_dot,
-                &object,
-                c.point,
-                c.normal,
-                self.restitution,
-                self.settings.impact_model,
-            );
-            (impact, None)
-        };
-        let horizon = 2.0 * c.task.flight_time + 1.0;
-        let approach = match self.settings.flight {
-            FlightModel::Ballistic => closest_approach(
-                ctx.object.position,
-                impact.object_velocity,
-                self.gravity,
-                self.target,
-                horizon,
-            ),
-            flight => crate::aero_task::closest_approach(
-                &flight.aerodynamics(&self.object.aerodynamics),
-                self.gravity,
-                ctx.object.position,
-                impact.object_velocity,
-                impact.object_angular_velocity,
-                self.target,
-                horizon,
-            ),
-        };
+        let (impact, friction) = self.impact_at(ctx, c, theta_dot)?;
+        let approach = self.approach_after(ctx, &impact, c.task.flight_time);
         // Absurd inputs (speeds of 1e200 m/s, say) can overflow; such a plan is not a plan.
         let numbers = [
             theta_dot[0],
@@ -2849,15 +2860,7 @@ impl Problem {
             face: c.pose.face,
             contact_patch: c.patch,
             contact_parameter: c.parameter,
-            contact_kind: match self.object.shape.as_shape().patches().get(c.patch) {
-                Some(Patch::Edge {
-                    bridges_notch: true,
-                    ..
-                }) => "notch_edge",
-                Some(Patch::Edge { .. }) => "edge",
-                Some(Patch::Vertex { .. }) => "vertex",
-                _ => "smooth",
-            },
+            contact_kind: self.contact_kind(c.patch),
             impact,
             arrival_time: ctx.hit_time + approach.elapsed,
             miss_distance: approach.distance,
@@ -2869,6 +2872,105 @@ impl Problem {
             threshold_met,
             budget_exhausted: None,
         })
+    }
+
+    /// The impact of candidate `c` struck with joint velocities `theta_dot` (rad/s) under the
+    /// planner's impact model, with the frictional impulse's record where friction is
+    /// modelled; `None` where the frictional impact has no solution.
+    fn impact_at(
+        &self,
+        ctx: &HitTime,
+        c: &Candidate,
+        theta_dot: [f64; 2],
+    ) -> Option<(ImpactOutcome, Option<PlannedFriction>)> {
+        let object = ImpactObject {
+            mass: self.object.mass,
+            inertia: self.object.inertia,
+            position: ctx.object.position,
+            velocity: ctx.object.velocity,
+            angular_velocity: ctx.object.angular_velocity,
+        };
+        if self.settings.impact_model != ImpactModel::Frictional {
+            let impact = arm_impact(
+                &self.arm,
+                c.pose.theta,
+                theta_dot,
+                &object,
+                c.point,
+                c.normal,
+                self.restitution,
+                self.settings.impact_model,
+            );
+            return Some((impact, None));
+        }
+        let (w, v_b) = arm_contact(
+            &self.arm,
+            c.pose.theta,
+            theta_dot,
+            &object,
+            c.point,
+            ImpactModel::Rigid,
+        );
+        let f = arm_impact_with_friction(
+            &self.arm,
+            c.pose.theta,
+            theta_dot,
+            &object,
+            c.point,
+            c.normal,
+            self.restitution,
+            self.settings.friction,
+        )?;
+        Some((
+            f.as_impact_outcome(w, c.normal, v_b, self.restitution),
+            Some(PlannedFriction {
+                friction: self.settings.friction,
+                tangential_impulse: f.impulse.tangential_impulse,
+                contact_end: f.impulse.final_contact,
+            }),
+        ))
+    }
+
+    /// The object's closest approach to the target after `impact` under the planner's flight
+    /// model, looked for over twice the task's flight time `flight_time` (s) plus a second.
+    fn approach_after(
+        &self,
+        ctx: &HitTime,
+        impact: &ImpactOutcome,
+        flight_time: f64,
+    ) -> crate::flight::Approach {
+        let horizon = 2.0 * flight_time + 1.0;
+        match self.settings.flight {
+            FlightModel::Ballistic => closest_approach(
+                ctx.object.position,
+                impact.object_velocity,
+                self.gravity,
+                self.target,
+                horizon,
+            ),
+            flight => crate::aero_task::closest_approach(
+                &flight.aerodynamics(&self.object.aerodynamics),
+                self.gravity,
+                ctx.object.position,
+                impact.object_velocity,
+                impact.object_angular_velocity,
+                self.target,
+                horizon,
+            ),
+        }
+    }
+
+    /// The kind of contact patch `patch` of the object, as the plan's JSON names it.
+    fn contact_kind(&self, patch: usize) -> &'static str {
+        match self.object.shape.as_shape().patches().get(patch) {
+            Some(Patch::Edge {
+                bridges_notch: true,
+                ..
+            }) => "notch_edge",
+            Some(Patch::Edge { .. }) => "edge",
+            Some(Patch::Vertex { .. }) => "vertex",
+            _ => "smooth",
+        }
     }
 }
 
