@@ -229,6 +229,12 @@ fn main() {
         // The forward model at the realised perturbation with the turned polygon's vertex and
         // the bat's ends: the contact the forecast now models.
         let with_ends = turned_model(&x).0.landing_with_ends(&x);
+        // The same with the true arm's link lengths (an oracle: what the belief cannot know).
+        let with_true_arm = {
+            let mut m = turned_model(&x).0;
+            m.arm = world.arm.clone();
+            m.landing_with_ends(&x)
+        };
         let end_edge = model.landing(&x).and_then(|l| {
             let end =
                 batting::uncertainty::forward::BatEnd::past(&exp.problem.arm, l.bat_distance)?;
@@ -258,6 +264,7 @@ fn main() {
                 "nonlinear": at(&x),
                 "nonlinear_ends": with_ends.map(|l| [l.miss.x, l.miss.y]),
                 "model_end": with_ends.map(|l| format!("{:?}", l.end)),
+                "nonlinear_ends_true_arm": with_true_arm.map(|l| [l.miss.x, l.miss.y]),
                 "model_end_normal_turn": end_edge,
                 "groups": by_group,
                 "x": x.to_vec(),
