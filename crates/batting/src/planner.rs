@@ -1460,6 +1460,32 @@ impl<'a> HitTime<'a> {
         impact.normal_mobility > 0.0 && impact.velocity_line(problem, &root).is_some()
     }
 
+    /// Where `key`'s IK branch has a pose at the contact parameter `s` (as
+    /// [`ArmParams::inverse_kinematics`] decides, bit for bit), `Some` of its least slack: the
+    /// reach (19) `l₁ − |n̂ᵀp|` and the contact's distance inside the bat (18) (m), and the joint
+    /// angles' distances inside Θ₁ and Θ₂ (rad). It falls to zero, continuously, where the pose
+    /// stops existing ([`RowRefiner::close_pose_end`]).
+    fn pose_slack(&self, patch: usize, s: f64, key: Key) -> Option<f64> {
+        let arm = &self.problem.arm;
+        let (p, n) = self.contact(&self.problem.object.shape.as_shape().patches()[patch], s);
+        let pose = arm
+            .pose_angles(arm.pose_directions(p, n, key.0).ok()?)
+            .ok()?;
+        let a = pose.bat_distance;
+        let [theta1, theta2] = pose.theta;
+        let ([lo1, hi1], [lo2, hi2]) = (arm.theta1_range, arm.theta2_range);
+        let slacks = [
+            arm.l1 - n.dot(&p).abs(),
+            a - arm.l2,
+            arm.l2 + arm.lb - a,
+            theta1 - lo1,
+            hi1 - theta1,
+            theta2 - lo2,
+            hi2 - theta2,
+        ];
+        Some(slacks.into_iter().fold(f64::INFINITY, f64::min).max(0.0))
+    }
+
     /// Whether `key` has a feasible state at the contact parameter `s`, as
     /// [`HitTime::candidate`]`(..).optimum.is_some()` would say, without building the
     /// candidate: an existence-only predicate for the search of a feasible range's end. Where
@@ -1470,6 +1496,11 @@ impl<'a> HitTime<'a> {
     /// a piece of the set), so the energy is built only where an interval is too narrow for
     /// that or an end fails.
     fn key_slack(&self, patch: usize, s: f64, key: Key) -> Option<f64> {
+        self.key_slack_or_why(patch, s, key).ok()
+    }
+
+    /// [`HitTime::key_slack`], saying where infeasible whether the pose failed.
+    fn key_slack_or_why(&self, patch: usize, s: f64, key: Key) -> Result<f64, NoSlack> {
         let problem = self.problem;
         if problem.settings.impact_model == ImpactModel::Frictional
             || problem.settings.flight != FlightModel::Ballistic
@@ -1477,10 +1508,30 @@ impl<'a> HitTime<'a> {
             return self
                 .candidate(patch, s, key)
                 .filter(|c| c.optimum.is_some())
-                .map(|c| feasible_width(&c.intervals));
+                .map(|c| feasible_width(&c.intervals))
+                .ok_or(NoSlack::Infeasible);
         }
         let arm = &problem.arm;
-        let (p, n, pose, root) = self.pose_and_root(patch, s, key)?;
+        let (p, n) = self.contact(&problem.object.shape.as_shape().patches()[patch], s);
+        let pose = arm
+            .inverse_kinematics(p, n, key.0)
+            .map_err(|_| NoSlack::NoPose)?;
+        self.slack_at_pose(p, n, pose, key)
+            .ok_or(NoSlack::Infeasible)
+    }
+
+    /// The rest of [`HitTime::key_slack`] at a pose of `key`'s IK branch.
+    #[inline]
+    fn slack_at_pose(&self, p: Vec2, n: Vec2, pose: IkSolution, key: Key) -> Option<f64> {
+        let problem = self.problem;
+        let arm = &problem.arm;
+        let roots = task_root_set(
+            self.object.velocity,
+            n,
+            problem.target - self.object.position,
+            problem.gravity,
+        );
+        let root = *roots.as_slice().get(key.1)?;
         let impact = self.pose_impact(p, n, &pose);
         if !root.is_valid() || impact.normal_mobility <= 0.0 {
             return None;
@@ -1636,7 +1687,7 @@ impl<'a> HitTime<'a> {
                     row.end = end + 1;
                 }
             }
-            let RefineScratch { keys, values } = scratch;
+            let RefineScratch { keys, values, undo } = scratch;
             keys.clear();
             for c in row.active().iter().flat_map(|x| x.candidates.iter()) {
                 if !keys.contains(&(c.branch, c.root)) {
@@ -1652,6 +1703,7 @@ impl<'a> HitTime<'a> {
                 tolerance: self.problem.settings.refine_tolerance,
                 deadline,
                 evaluated: Default::default(),
+                undo,
             };
             for &key in keys.iter() {
                 if deadline.expired() {
@@ -1684,6 +1736,7 @@ impl HitTime<'_> {
             ((s - half_width).max(lo), (s + half_width).min(hi))
         };
         let deadline = Deadline::none();
+        let undo = PoseUndo::default();
         let refiner = RowRefiner {
             ctx: self,
             patch,
@@ -1692,6 +1745,7 @@ impl HitTime<'_> {
             tolerance: self.problem.settings.refine_tolerance,
             deadline: &deadline,
             evaluated: Default::default(),
+            undo: &undo,
         };
         let found = match refiner.feasible(s, key) {
             Some(_) => s,
@@ -1731,6 +1785,7 @@ impl HitTime<'_> {
 struct RefineScratch {
     keys: Vec<Key>,
     values: Vec<KeyValue>,
+    undo: PoseUndo,
 }
 
 /// The impact's quantities at one pose ([`HitTime::pose_impact`]).
@@ -1828,6 +1883,144 @@ fn feasible_width(set: &FeasibleSet) -> f64 {
     set.iter().fold(0.0, |w, iv| w.max(iv.hi - iv.lo))
 }
 
+/// One search for a feasible range's end ([`RowRefiner::find_end`]): the two innermost feasible
+/// points with their slack, the nearest infeasible parameter and the step's state.
+///
+/// Each step is the secant's zero through the two feasible points nearest the end (regula
+/// falsi on the feasible side, where the slack is known), kept a quarter tolerance inside
+/// the bracket; a secant pointing past the known infeasible end steps a quarter tolerance
+/// short of it instead, and a bracket that did not halve over two steps is halved.
+#[derive(Debug, Clone, Copy)]
+struct EndSearch {
+    /// The feasible parameter nearest the end (rad or m, as the patch's parameter) and its
+    /// slack (NaN where not known).
+    near: (f64, f64),
+    /// The feasible point met before `near`, once a step has been feasible.
+    far: Option<(f64, f64)>,
+    /// The infeasible parameter nearest the end.
+    outside: f64,
+    /// The fraction of the estimated distance to the end left short of it: a quarter as
+    /// large after a feasible step, four times after a step past the end (at most a halving).
+    short: f64,
+    /// Whether the slack jumps rather than vanishing: then the end is bisected to the jump
+    /// tolerance alone (no cheap steps lead closer).
+    jumps: bool,
+    /// Whether `near` moved from where the search started.
+    moved: bool,
+    /// Whether the key has a pose at `outside`, where known.
+    outside_pose: Option<bool>,
+}
+
+impl EndSearch {
+    fn new(near: (f64, f64), outside: f64) -> Self {
+        EndSearch {
+            near,
+            far: None,
+            outside,
+            short: INITIAL_SHORT_FRACTION,
+            jumps: false,
+            moved: false,
+            outside_pose: None,
+        }
+    }
+
+    /// Whether the key has a pose at `outside`: known, or as `check` finds.
+    fn outside_has_pose(&self, check: impl FnOnce(f64) -> bool) -> bool {
+        self.outside_pose.unwrap_or_else(|| check(self.outside))
+    }
+
+    /// [`Self::update`] from a [`HitTime::key_slack_or_why`].
+    fn update_why(&mut self, guess: f64, slack: Result<f64, NoSlack>) {
+        self.update(guess, slack.ok());
+        if let Err(why) = slack {
+            self.outside_pose = Some(why != NoSlack::NoPose);
+        }
+    }
+
+    /// The next parameter to evaluate, `None` once the bracket is within `tolerance` (or
+    /// `jump_tolerance` where the slack jumps) or cannot be split.
+    #[inline]
+    fn guess(&mut self, tolerance: f64, jump_tolerance: f64) -> Option<f64> {
+        let inside = self.near.0;
+        let outside = self.outside;
+        let width = (outside - inside).abs();
+        let mid = 0.5 * (inside + outside);
+        let enough = if self.jumps {
+            jump_tolerance
+        } else {
+            tolerance
+        };
+        if width <= enough || mid == inside || mid == outside {
+            return None;
+        }
+        let toward = (outside - inside).signum();
+        // The estimated distance from `near` to the slack's zero (secant through the two
+        // feasible points nearest the end; the slack must fall toward the end).
+        let near = self.near;
+        let remaining = self.far.and_then(|(s2, w2)| {
+            let (s1, w1) = near;
+            if !(w1.is_finite() && w2.is_finite()) {
+                return None;
+            }
+            // A slack not falling toward the end jumps there (below).
+            self.jumps |= w2 <= w1;
+            (w2 > w1).then(|| w1 * (s1 - s2).abs() / (w2 - w1))
+        });
+        let guess = match remaining {
+            // Within half the tolerance of the end: close the bracket there.
+            Some(r) if r < 0.5 * tolerance => inside + 0.5 * tolerance * toward,
+            // The slack does not vanish within the bracket: it jumps to infeasible here
+            // (the key stops existing, or the set empties at once), so bisect.
+            Some(r) if r >= width => {
+                self.jumps = true;
+                mid
+            }
+            Some(r) => inside + (1.0 - self.short) * r * toward,
+            None => mid,
+        };
+        Some(
+            if (guess - inside) * toward > 0.0 && (outside - guess) * toward > 0.0 {
+                guess
+            } else {
+                mid
+            },
+        )
+    }
+
+    /// Take the slack found at `guess` (`None`: infeasible).
+    #[inline]
+    fn update(&mut self, guess: f64, slack: Option<f64>) {
+        match slack {
+            Some(w) => {
+                self.far = Some(self.near);
+                self.near = (guess, w);
+                self.moved = true;
+                self.short = (0.25 * self.short).max(MIN_SHORT_FRACTION);
+            }
+            None => {
+                self.outside = guess;
+                self.outside_pose = None;
+                self.short = (4.0 * self.short).min(0.5);
+            }
+        }
+    }
+
+    /// Steps until the bracket is closed ([`Self::guess`]), at most [`MAX_END_STEPS`].
+    fn run(
+        &mut self,
+        tolerance: f64,
+        jump_tolerance: f64,
+        mut slack: impl FnMut(f64) -> Option<f64>,
+    ) {
+        for _ in 0..MAX_END_STEPS {
+            let Some(guess) = self.guess(tolerance, jump_tolerance) else {
+                break;
+            };
+            self.update(guess, slack(guess));
+        }
+    }
+}
+
 /// A feasible range's end found by [`RowRefiner::find_end`].
 struct RunEnd {
     /// The feasible parameter at the end (rad or m, as the patch's parameter) and its energy (J).
@@ -1836,6 +2029,58 @@ struct RunEnd {
     outside: f64,
     /// The candidate at `inside`.
     candidate: Option<Candidate>,
+    /// Whether the pose's end decided it ([`EndMode::PoseFirst`]).
+    by_pose: PoseEnd,
+}
+
+/// What the pose's end did for a search in [`EndMode::PoseFirst`] ([`RowRefiner::close_pose_end`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PoseEnd {
+    /// Not used: the pose exists at the infeasible end, or the width never jumped.
+    Unused,
+    /// The range ends where the pose does: the swing is feasible there and at
+    /// [`POSE_END_CHECKS`] between it and the feasible side.
+    Found,
+    /// The pose's end is not shown to be the range's: the end is to be found as in
+    /// [`EndMode::Swing`].
+    Doubtful,
+}
+
+/// Where between the pose's end and the search's innermost feasible point the swing must be
+/// feasible too for the pose's end to be taken as the range's ([`PoseEnd::Found`]), as
+/// fractions of that interval: a range whose swing ends before the pose's, with a sliver
+/// feasible again at the pose's end (seen on hexagon lab throws), fails one of them.
+const POSE_END_CHECKS: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// Why [`HitTime::key_slack`] found no feasible state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum NoSlack {
+    /// The key's IK branch has no pose ([`ArmParams::inverse_kinematics`]).
+    NoPose,
+    /// The pose exists; the task condition or the swing fails (or the model's full
+    /// evaluation says infeasible).
+    Infeasible,
+}
+
+/// A sample of a row as [`RowRefiner::refine`] meets it.
+struct SampleAround {
+    /// The sample's index in the row (a closed patch's indices wrap).
+    j: isize,
+    /// Its parameter (rad or m, as the patch's parameter).
+    s: f64,
+    /// The left and right neighbours' values for the key and their parameters (`None` past
+    /// an open patch's end).
+    neighbours: [(KeyValue, Option<f64>); 2],
+}
+
+/// How [`RowRefiner::find_end`] searches a feasible range's end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum EndMode {
+    /// Secant steps on the feasible set's width, bisecting where it jumps.
+    Swing,
+    /// As `Swing`, but where the width jumps and the pose fails at the infeasible end, the
+    /// pose's end first, IK alone ([`RowRefiner::close_pose_end`]).
+    PoseFirst,
 }
 
 /// A run's best sample and what the refinement knows around it ([`RowRefiner::replay_at_end`]).
@@ -1869,6 +2114,26 @@ struct RowRefiner<'r, 'a> {
     deadline: &'r Deadline,
     /// The parameters whose feasibility this refiner has evaluated, latest last.
     evaluated: std::cell::RefCell<Evaluated>,
+    /// What a run's refinement needs to find its ends again ([`RowRefiner::refine_run`]).
+    undo: &'r PoseUndo,
+}
+
+/// The evaluated points as they were when a run's refinement began
+/// ([`RowRefiner::refine_run`]): a mark, and the points themselves once an end search in
+/// [`EndMode::PoseFirst`] leaves the refinement's way ([`RowRefiner::close_pose_end`]).
+#[derive(Debug, Clone, Default)]
+struct PoseUndo {
+    mark: std::cell::Cell<Option<EvaluatedMark>>,
+    saved: std::cell::RefCell<Option<Evaluated>>,
+}
+
+impl PoseUndo {
+    /// Put the saved points back into `evaluated`.
+    fn restore(&self, evaluated: &std::cell::RefCell<Evaluated>) {
+        if let Some(saved) = self.saved.borrow_mut().take() {
+            *evaluated.borrow_mut() = saved;
+        }
+    }
 }
 
 /// How many evaluated parameters a [`RowRefiner`] remembers: an end search and an energy
@@ -1887,6 +2152,8 @@ struct Evaluated {
     at: [(f64, Key, Slack); EVALUATED_CAPACITY],
     len: usize,
     next: usize,
+    /// How many points were recorded in all.
+    count: usize,
 }
 
 impl Default for Evaluated {
@@ -1895,8 +2162,17 @@ impl Default for Evaluated {
             at: [(0.0, (0, 0), None); EVALUATED_CAPACITY],
             len: 0,
             next: 0,
+            count: 0,
         }
     }
+}
+
+/// Where an [`Evaluated`] stood ([`Evaluated::mark`]).
+#[derive(Debug, Clone, Copy)]
+struct EvaluatedMark {
+    len: usize,
+    next: usize,
+    count: usize,
 }
 
 impl Evaluated {
@@ -1904,6 +2180,25 @@ impl Evaluated {
         self.at[self.next] = (s, key, slack);
         self.next = (self.next + 1) % EVALUATED_CAPACITY;
         self.len = (self.len + 1).min(EVALUATED_CAPACITY);
+        self.count += 1;
+    }
+
+    fn mark(&self) -> EvaluatedMark {
+        EvaluatedMark {
+            len: self.len,
+            next: self.next,
+            count: self.count,
+        }
+    }
+
+    /// These points as they were at `mark`, if no point recorded since overwrote one then.
+    fn at_mark(&self, mark: EvaluatedMark) -> Option<Evaluated> {
+        (self.count - mark.count <= EVALUATED_CAPACITY - mark.len).then_some(Evaluated {
+            at: self.at,
+            len: mark.len,
+            next: mark.next,
+            count: mark.count,
+        })
     }
 
     /// A bracket `(inside, outside)` within the given one, `key` feasible at the first and
@@ -1977,99 +2272,123 @@ impl RowRefiner<'_, '_> {
     /// The end of a feasible range between a feasible `inside` and an infeasible `outside`
     /// parameter, from the tightest bracket already evaluated ([`Evaluated::narrow`]), to
     /// [`END_TOLERANCE_FACTOR`] of the tolerance, with its candidate and energy (`+∞` if the
-    /// candidate is lost) and the infeasible parameter next to it. `at_inside` is the candidate at `inside`
-    /// if the caller has it (a candidate is a function of the parameter and key, so it is not
-    /// evaluated again).
+    /// candidate is lost) and the infeasible parameter next to it. `at_inside` is the candidate
+    /// at `inside` if the caller has it (a candidate is a function of the parameter and key, so
+    /// it is not evaluated again).
     ///
-    /// The feasible set's width ([`feasible_width`]) falls to zero at the end, about linearly:
-    /// each step is the secant's zero through the two feasible points nearest the end (regula
-    /// falsi on the feasible side, where the slack is known), kept a quarter tolerance inside
-    /// the bracket; a secant pointing past the known infeasible end steps a quarter tolerance
-    /// short of it instead, and a bracket that did not halve over two steps is halved.
+    /// The feasible set's width ([`feasible_width`]) falls to zero at a swing's end, about
+    /// linearly ([`EndSearch`]). Where it jumps instead and the pose itself fails at the
+    /// bracket's infeasible end, the pose's end is found first, IK alone
+    /// ([`Self::close_pose_end`]).
     fn find_end(
         &self,
         key: Key,
         inside: f64,
         outside: f64,
         at_inside: Option<Candidate>,
+        mode: EndMode,
     ) -> RunEnd {
-        let ((narrow_inside, narrow_slack), mut outside) =
+        let ((narrow_inside, narrow_slack), outside) =
             self.evaluated.borrow().narrow(key, inside, outside);
         let mut at_inside = at_inside.filter(|_| narrow_inside == inside);
         let slack_inside = at_inside
             .as_ref()
             .map(|c| feasible_width(&c.intervals))
             .or(narrow_slack);
-        // The innermost feasible points with their slack: `near` nearest the end, `far` before.
-        let mut near = (narrow_inside, slack_inside.unwrap_or(f64::NAN));
-        let mut far: Option<(f64, f64)> = None;
+        let mut search = EndSearch::new((narrow_inside, slack_inside.unwrap_or(f64::NAN)), outside);
         let tolerance = self.tolerance * END_TOLERANCE_FACTOR;
-        // The fraction of the estimated distance to the end left short of it: a quarter as
-        // large after a feasible step, four times after a step past the end (at most a halving).
-        let mut short = INITIAL_SHORT_FRACTION;
-        // Where the slack jumps rather than vanishing, the end is bisected to the tolerance
-        // alone (as the energy's refinement has it): no cheap steps lead closer.
-        let mut jumps = false;
+        let mut by_pose = PoseEnd::Unused;
+        let mut pose_tried = mode == EndMode::Swing;
         for _ in 0..MAX_END_STEPS {
-            let inside = near.0;
-            let width = (outside - inside).abs();
-            let mid = 0.5 * (inside + outside);
-            let enough = if jumps { self.tolerance } else { tolerance };
-            if width <= enough || mid == inside || mid == outside {
+            let Some(guess) = search.guess(tolerance, self.tolerance) else {
                 break;
-            }
-            let toward = (outside - inside).signum();
-            // The estimated distance from `near` to the slack's zero (secant through the two
-            // feasible points nearest the end; the slack must fall toward the end).
-            let remaining = far.and_then(|(s2, w2)| {
-                let (s1, w1) = near;
-                if !(w1.is_finite() && w2.is_finite()) {
-                    return None;
-                }
-                // A slack not falling toward the end jumps there (below).
-                jumps |= w2 <= w1;
-                (w2 > w1).then(|| w1 * (s1 - s2).abs() / (w2 - w1))
-            });
-            let guess = match remaining {
-                // Within half the tolerance of the end: close the bracket there.
-                Some(r) if r < 0.5 * tolerance => inside + 0.5 * tolerance * toward,
-                // The slack does not vanish within the bracket: it jumps to infeasible here
-                // (the key stops existing, or the set empties at once), so bisect.
-                Some(r) if r >= width => {
-                    jumps = true;
-                    mid
-                }
-                Some(r) => inside + (1.0 - short) * r * toward,
-                None => mid,
             };
-            let guess = if (guess - inside) * toward > 0.0 && (outside - guess) * toward > 0.0 {
-                guess
-            } else {
-                mid
-            };
-            let slack = self.ctx.key_slack(self.patch, guess, key);
-            self.evaluated.borrow_mut().record(guess, key, slack);
-            match slack {
-                Some(w) => {
-                    far = Some(near);
-                    near = (guess, w);
-                    at_inside = None;
-                    short = (0.25 * short).max(MIN_SHORT_FRACTION);
-                }
-                None => {
-                    outside = guess;
-                    short = (4.0 * short).min(0.5);
+            if search.jumps && !pose_tried {
+                pose_tried = true;
+                by_pose = self.close_pose_end(key, &mut search, tolerance);
+                match by_pose {
+                    PoseEnd::Unused => {}
+                    PoseEnd::Found => continue,
+                    PoseEnd::Doubtful => {
+                        return RunEnd {
+                            inside: (search.near.0, f64::INFINITY),
+                            outside: search.outside,
+                            candidate: None,
+                            by_pose,
+                        }
+                    }
                 }
             }
+            let slack = self.ctx.key_slack_or_why(self.patch, guess, key);
+            self.evaluated.borrow_mut().record(guess, key, slack.ok());
+            search.update_why(guess, slack);
         }
-        let inside = near.0;
+        if search.moved {
+            at_inside = None;
+        }
+        let inside = search.near.0;
         let candidate = at_inside.or_else(|| self.feasible(inside, key));
         let energy = energy_of(candidate.as_ref());
         RunEnd {
             inside: (inside, energy),
-            outside,
+            outside: search.outside,
             candidate,
+            by_pose,
         }
+    }
+
+    /// Where `key`'s pose fails at the search's infeasible end (the range ends where IK does,
+    /// (18)-(21), and the feasible set's width jumps there: a polygon's vertex cone), that end
+    /// by an [`EndSearch`] on the pose's slack ([`HitTime::pose_slack`]), IK alone, to
+    /// `tolerance`; then the swing at its inside point and at [`POSE_END_CHECKS`]: feasible at
+    /// all, the search is closed there ([`PoseEnd::Found`]), else [`PoseEnd::Doubtful`].
+    #[inline(never)]
+    fn close_pose_end(&self, key: Key, search: &mut EndSearch, tolerance: f64) -> PoseEnd {
+        let ctx = self.ctx;
+        if search.outside_has_pose(|s| ctx.pose_slack(self.patch, s, key).is_some()) {
+            return PoseEnd::Unused;
+        }
+        // From here the search leaves the refinement's way: keep what is needed to go back.
+        let Some(mark) = self.undo.mark.get() else {
+            return PoseEnd::Unused;
+        };
+        if self.undo.saved.borrow().is_none() {
+            let Some(before) = self.evaluated.borrow().at_mark(mark) else {
+                return PoseEnd::Unused;
+            };
+            *self.undo.saved.borrow_mut() = Some(before);
+        }
+        let Some(slack) = ctx.pose_slack(self.patch, search.near.0, key) else {
+            return PoseEnd::Doubtful;
+        };
+        let mut pose = EndSearch::new((search.near.0, slack), search.outside);
+        pose.run(tolerance, self.tolerance, |s| {
+            let slack = ctx.pose_slack(self.patch, s, key);
+            if slack.is_none() {
+                // No pose, no candidate: infeasible for the later searches too.
+                self.evaluated.borrow_mut().record(s, key, None);
+            }
+            slack
+        });
+        let end = pose.near.0;
+        let feasible = |s: f64| {
+            let slack = ctx.key_slack(self.patch, s, key);
+            self.evaluated.borrow_mut().record(s, key, slack);
+            slack
+        };
+        let inner = search.near.0;
+        let Some(width) = pose.moved.then(|| feasible(end)).flatten() else {
+            return PoseEnd::Doubtful;
+        };
+        if POSE_END_CHECKS
+            .iter()
+            .any(|f| feasible(end + f * (inner - end)).is_none())
+        {
+            return PoseEnd::Doubtful;
+        }
+        search.outside = pose.outside;
+        search.update(end, Some(width));
+        PoseEnd::Found
     }
 
     /// A feasible range found from one feasible parameter: both ends by [`Self::find_end`]
@@ -2080,8 +2399,8 @@ impl RowRefiner<'_, '_> {
         if let Some(c) = &at_found {
             Self::offer(c.clone(), best);
         }
-        let lo = self.find_end(key, found, a.min(b), at_found.clone());
-        let hi = self.find_end(key, found, a.max(b), at_found);
+        let lo = self.find_end(key, found, a.min(b), at_found.clone(), EndMode::Swing);
+        let hi = self.find_end(key, found, a.max(b), at_found, EndMode::Swing);
         let (lo_point, hi_point) = (lo.inside, hi.inside);
         for c in [lo.candidate, hi.candidate].into_iter().flatten() {
             Self::offer(c, best);
@@ -2288,97 +2607,20 @@ impl RowRefiner<'_, '_> {
                 return;
             }
             let here = values[j as usize].get();
-            let (left, right) = (value_at(j - 1), value_at(j + 1));
             let (Some(s), s_left, s_right) = (self.param(j), self.param(j - 1), self.param(j + 1))
             else {
                 continue;
             };
+            let at = SampleAround {
+                j,
+                s,
+                neighbours: [(value_at(j - 1), s_left), (value_at(j + 1), s_right)],
+            };
             match here {
-                KeyValue::Feasible(e) => {
-                    let here_candidate = self.row[j as usize]
-                        .candidates
-                        .iter()
-                        .find(|c| (c.branch, c.root) == key);
-                    if let Some(c) = here_candidate {
-                        Self::offer(c.clone(), best);
-                    }
-                    // Ends of the feasible run; each side of the bracket of the run's best
-                    // sample is a feasible neighbour, the run's end or (at an open patch's
-                    // end) the sample itself.
-                    let mut sides = [(s, e); 2];
-                    let mut ends: [Option<RunEnd>; 2] = [None, None];
-                    for (k, (side, s_out)) in
-                        [(left, s_left), (right, s_right)].into_iter().enumerate()
-                    {
-                        sides[k] = match (side, s_out) {
-                            (KeyValue::Feasible(f), Some(s_out)) => (s_out, f),
-                            (_, Some(s_out)) => {
-                                let end = self.find_end(key, s, s_out, here_candidate.cloned());
-                                let inside = end.inside;
-                                ends[k] = Some(end);
-                                inside
-                            }
-                            (_, None) => (s, e),
-                        };
-                    }
-                    // The run's best sample: the energy's minimum between its neighbours.
-                    let better = |v: KeyValue| matches!(v, KeyValue::Feasible(f) if f < e);
-                    let mut covered = None;
-                    if !better(left) && !better(right) {
-                        let bracket = (s_left.unwrap_or(s), s_right.unwrap_or(s));
-                        let run = RunAround {
-                            bracket,
-                            sample: (s, e),
-                            sample_candidate: here_candidate,
-                            sides,
-                            outside: [0, 1].map(|k| ends[k].as_ref().map(|end| end.outside)),
-                        };
-                        covered = self.replay_at_end(key, &run, best);
-                        if covered.is_none() {
-                            self.golden_energy(key, bracket.0, bracket.1, best);
-                        }
-                    }
-                    for (k, end) in ends.into_iter().enumerate() {
-                        if let Some(c) = end.and_then(|end| end.candidate) {
-                            if covered != Some(k) {
-                                Self::offer(c, best);
-                            }
-                        }
-                    }
-                }
+                KeyValue::Feasible(e) => self.refine_run(key, &at, e, best),
                 KeyValue::Infeasible(_) => {
-                    if matches!(left, KeyValue::Feasible(_))
-                        || matches!(right, KeyValue::Feasible(_))
-                    {
-                        continue; // the feasible neighbour's bisection covers this gap
-                    }
-                    let m = self.margin_at(key, j, values);
-                    let (ml, mr) = (
-                        self.margin_at(key, j - 1, values),
-                        self.margin_at(key, j + 1, values),
-                    );
-                    if m < ml || m < mr {
-                        continue; // not a peak of the margin
-                    }
-                    let peak = match (left, right) {
-                        (KeyValue::Infeasible(_), KeyValue::Infeasible(_)) => {
-                            let curvature = 2.0 * m - ml - mr;
-                            if curvature > 0.0 {
-                                m + (mr - ml).powi(2) / (8.0 * curvature)
-                            } else {
-                                m
-                            }
-                        }
-                        (KeyValue::Infeasible(_), _) => m + (m - ml).max(0.0),
-                        (_, KeyValue::Infeasible(_)) => m + (m - mr).max(0.0),
-                        _ => m,
-                    };
-                    if peak < -SLIVER_SEARCH_MARGIN {
+                    if !self.refine_gap(key, &at, values, best) {
                         continue;
-                    }
-                    let (a, b) = (s_left.unwrap_or(s), s_right.unwrap_or(s));
-                    if let Some(found) = self.climb_margin(key, a, b) {
-                        self.refine_range(key, found, a, b, best);
                     }
                 }
                 KeyValue::Absent => {}
@@ -2387,13 +2629,191 @@ impl RowRefiner<'_, '_> {
             // exist only in a sliver: at the reachability limit (19) the two branches of
             // eq. (20) merge. Look at every key just inside the existence boundary.
             if here != KeyValue::Absent {
-                for (side, s_out) in [(left, s_left), (right, s_right)] {
+                for (side, s_out) in at.neighbours {
                     if let (KeyValue::Absent, Some(s_out)) = (side, s_out) {
                         self.explore_existence_boundary(key, s, s_out, best);
                     }
                 }
             }
         }
+    }
+
+    /// Each side of the bracket of feasible sample `at` (a feasible neighbour, the run's end
+    /// found by [`Self::find_end`] in `mode`, or the sample itself at an open patch's end),
+    /// with the run's ends found.
+    fn run_sides(
+        &self,
+        key: Key,
+        at: &SampleAround,
+        e: f64,
+        here: Option<&Candidate>,
+        mode: EndMode,
+    ) -> ([Point; 2], [Option<RunEnd>; 2]) {
+        let mut sides = [(at.s, e); 2];
+        let mut ends: [Option<RunEnd>; 2] = [None, None];
+        for (k, (side, s_out)) in at.neighbours.into_iter().enumerate() {
+            sides[k] = match (side, s_out) {
+                (KeyValue::Feasible(f), Some(s_out)) => (s_out, f),
+                (_, Some(s_out)) => {
+                    let end = self.find_end(key, at.s, s_out, here.cloned(), mode);
+                    let (inside, doubtful) = (end.inside, end.by_pose == PoseEnd::Doubtful);
+                    ends[k] = Some(end);
+                    if doubtful {
+                        break; // found again in EndMode::Swing (Self::refine_run)
+                    }
+                    inside
+                }
+                (_, None) => (at.s, e),
+            };
+        }
+        (sides, ends)
+    }
+
+    /// [`Self::run_sides`] again in [`EndMode::Swing`], from the evaluated points as they were
+    /// before the first search ([`PoseUndo`]).
+    #[cold]
+    #[inline(never)]
+    fn run_sides_again(
+        &self,
+        key: Key,
+        at: &SampleAround,
+        e: f64,
+        here: Option<&Candidate>,
+    ) -> ([Point; 2], [Option<RunEnd>; 2]) {
+        self.undo.restore(&self.evaluated);
+        self.run_sides(key, at, e, here, EndMode::Swing)
+    }
+
+    /// A feasible sample `at` of energy `e` (J): the ends of its feasible run and, where no
+    /// feasible neighbour is lower, the energy's minimum between its neighbours
+    /// ([`Self::replay_at_end`] or [`Self::golden_energy`]).
+    ///
+    /// Where the replay is tried, the ends are first found pose first ([`EndMode::PoseFirst`]):
+    /// the replay's answer does not depend on where within its tolerance an end lies. If it
+    /// does not apply after all and an end was found so, the ends are found again as the
+    /// refinement always has ([`EndMode::Swing`], from the same evaluated points), because
+    /// then an end's own candidate may be the answer.
+    fn refine_run(&self, key: Key, at: &SampleAround, e: f64, best: &mut Option<Candidate>) {
+        let s = at.s;
+        let here = self.row[at.j as usize]
+            .candidates
+            .iter()
+            .find(|c| (c.branch, c.root) == key);
+        if let Some(c) = here {
+            Self::offer(c.clone(), best);
+        }
+        let [(left, s_left), (right, s_right)] = at.neighbours;
+        let better = |v: KeyValue| matches!(v, KeyValue::Feasible(f) if f < e);
+        let replay = !better(left) && !better(right);
+        // Whether the key's IK branch has no pose at a neighbour without a candidate (its
+        // stage is (19), (18) or the joint ranges).
+        let no_pose = |k: usize| {
+            let j = at.j + if k == 0 { -1 } else { 1 };
+            at.neighbours[k].0 == KeyValue::Absent
+                && self.index(j).is_some_and(|i| {
+                    matches!(
+                        self.row[i].stages.get(key.0),
+                        Some(Stage::Reachability | Stage::BatExtent | Stage::JointRange)
+                    )
+                })
+        };
+        let mode = if replay && (no_pose(0) || no_pose(1)) {
+            EndMode::PoseFirst
+        } else {
+            EndMode::Swing
+        };
+        self.undo
+            .mark
+            .set((mode == EndMode::PoseFirst).then(|| self.evaluated.borrow().mark()));
+        let (mut sides, mut ends) = self.run_sides(key, at, e, here, mode);
+        self.undo.mark.set(None);
+        // Only a search that left the refinement's way saved the points (a copy of them is
+        // made only where needed).
+        let mut diverged = self.undo.saved.borrow().is_some();
+        let by_pose = |ends: &[Option<RunEnd>; 2], found: PoseEnd| {
+            ends.iter().flatten().any(|end| end.by_pose == found)
+        };
+        if diverged && by_pose(&ends, PoseEnd::Doubtful) {
+            diverged = false;
+            (sides, ends) = self.run_sides_again(key, at, e, here);
+        }
+        let mut covered = None;
+        if replay {
+            let bracket = (s_left.unwrap_or(s), s_right.unwrap_or(s));
+            let around = |sides: [Point; 2], ends: &[Option<RunEnd>; 2]| RunAround {
+                bracket,
+                sample: (s, e),
+                sample_candidate: here,
+                sides,
+                outside: [0, 1].map(|k| ends[k].as_ref().map(|end| end.outside)),
+            };
+            covered = self.replay_at_end(key, &around(sides, &ends), best);
+            if diverged && covered.is_none() && by_pose(&ends, PoseEnd::Found) {
+                diverged = false;
+                (sides, ends) = self.run_sides_again(key, at, e, here);
+                covered = self.replay_at_end(key, &around(sides, &ends), best);
+            }
+            if covered.is_none() {
+                self.golden_energy(key, bracket.0, bracket.1, best);
+            }
+        }
+        if diverged {
+            *self.undo.saved.borrow_mut() = None;
+        }
+        for (k, end) in ends.into_iter().enumerate() {
+            if let Some(c) = end.and_then(|end| end.candidate) {
+                if covered != Some(k) {
+                    Self::offer(c, best);
+                }
+            }
+        }
+    }
+
+    /// An infeasible sample `at` between infeasible neighbours: where its feasibility margin
+    /// peaks near zero, the margin is climbed and a feasible range found is refined. Whether
+    /// the margin was climbed (else the key's existence boundary is not looked at either).
+    #[inline]
+    fn refine_gap(
+        &self,
+        key: Key,
+        at: &SampleAround,
+        values: &[std::cell::Cell<KeyValue>],
+        best: &mut Option<Candidate>,
+    ) -> bool {
+        let (j, s) = (at.j, at.s);
+        let [(left, s_left), (right, s_right)] = at.neighbours;
+        if matches!(left, KeyValue::Feasible(_)) || matches!(right, KeyValue::Feasible(_)) {
+            return false; // the feasible neighbour's bisection covers this gap
+        }
+        let m = self.margin_at(key, j, values);
+        let (ml, mr) = (
+            self.margin_at(key, j - 1, values),
+            self.margin_at(key, j + 1, values),
+        );
+        if m < ml || m < mr {
+            return false; // not a peak of the margin
+        }
+        let peak = match (left, right) {
+            (KeyValue::Infeasible(_), KeyValue::Infeasible(_)) => {
+                let curvature = 2.0 * m - ml - mr;
+                if curvature > 0.0 {
+                    m + (mr - ml).powi(2) / (8.0 * curvature)
+                } else {
+                    m
+                }
+            }
+            (KeyValue::Infeasible(_), _) => m + (m - ml).max(0.0),
+            (_, KeyValue::Infeasible(_)) => m + (m - mr).max(0.0),
+            _ => m,
+        };
+        if peak < -SLIVER_SEARCH_MARGIN {
+            return false;
+        }
+        let (a, b) = (s_left.unwrap_or(s), s_right.unwrap_or(s));
+        if let Some(found) = self.climb_margin(key, a, b) {
+            self.refine_range(key, found, a, b, best);
+        }
+        true
     }
 
     /// Bisect where `key` stops existing between `inside` and `outside`, then refine every
@@ -3186,7 +3606,7 @@ mod tests {
     /// time of their scans.
     #[test]
     fn range_ends_bracket_a_change_of_feasibility() {
-        let mut ends = 0;
+        let (mut ends, mut by_pose) = (0, 0);
         for b in BUILTINS.iter() {
             let scenario = Scenario::builtin(b.name).unwrap();
             let problem = &scenario.problem;
@@ -3196,7 +3616,12 @@ mod tests {
                 let ctx = HitTime::new(problem, &scenario.throw, scenario.throw_time, h);
                 let mut rows = SampledRows::default();
                 ctx.sample_rows_into(&boundary, false, &mut rows);
-                for (pi, row) in rows.rows.iter().enumerate() {
+                for ((pi, row), mode) in rows
+                    .rows
+                    .iter()
+                    .enumerate()
+                    .flat_map(|r| [(r, EndMode::Swing), (r, EndMode::PoseFirst)])
+                {
                     let active = row.active();
                     let refiner = RowRefiner {
                         ctx: &ctx,
@@ -3206,6 +3631,7 @@ mod tests {
                         tolerance,
                         deadline: &Deadline::none(),
                         evaluated: Default::default(),
+                        undo: &PoseUndo::default(),
                     };
                     for w in active.windows(2) {
                         for c in w[0].candidates.iter().filter(|c| c.optimum.is_some()) {
@@ -3214,11 +3640,28 @@ mod tests {
                             if next.is_some_and(|o| o.optimum.is_some()) {
                                 continue;
                             }
-                            let end = refiner.find_end(key, w[0].s, w[1].s, Some(c.clone()));
+                            // As a run's refinement does: a mark to come back to.
+                            refiner
+                                .undo
+                                .mark
+                                .set(Some(refiner.evaluated.borrow().mark()));
+                            let end = refiner.find_end(key, w[0].s, w[1].s, Some(c.clone()), mode);
+                            refiner.undo.restore(&refiner.evaluated);
+                            refiner.undo.mark.set(None);
                             let (inside, outside) = (end.inside.0, end.outside);
+                            // Found by the pose, the end is as close as a vanishing width's.
+                            if end.by_pose == PoseEnd::Doubtful {
+                                continue; // found again as EndMode::Swing by the refinement
+                            }
+                            let close = if end.by_pose == PoseEnd::Found {
+                                by_pose += 1;
+                                tolerance * END_TOLERANCE_FACTOR
+                            } else {
+                                tolerance
+                            };
                             assert!(ctx.key_slack(pi, inside, key).is_some(), "{}", b.name);
                             assert!(ctx.key_slack(pi, outside, key).is_none(), "{}", b.name);
-                            assert!((outside - inside).abs() <= tolerance, "{}", b.name);
+                            assert!((outside - inside).abs() <= close, "{}", b.name);
                             assert!(end.candidate.is_some_and(|c| c.optimum.is_some()));
                             // Plain bisection of the sample bracket.
                             let (mut lo, mut hi) = (w[0].s, w[1].s);
@@ -3241,8 +3684,10 @@ mod tests {
                 }
             }
         }
-        eprintln!("{ends} ends checked");
+        eprintln!("{ends} ends checked, {by_pose} found by the pose");
         assert!(ends >= 10, "{ends} ends checked");
+        // The polygon's vertex cones end where IK does.
+        assert!(by_pose >= 2, "{by_pose} ends found by the pose");
     }
 
     /// The scan's out-of-time test never settles a pose that IK and the displacement prefilter
