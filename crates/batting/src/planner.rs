@@ -1687,7 +1687,7 @@ impl<'a> HitTime<'a> {
                     row.end = end + 1;
                 }
             }
-            let RefineScratch { keys, values, undo } = scratch;
+            let RefineScratch { keys, values } = scratch;
             keys.clear();
             for c in row.active().iter().flat_map(|x| x.candidates.iter()) {
                 if !keys.contains(&(c.branch, c.root)) {
@@ -1703,7 +1703,7 @@ impl<'a> HitTime<'a> {
                 tolerance: self.problem.settings.refine_tolerance,
                 deadline,
                 evaluated: Default::default(),
-                undo,
+                undo: PoseUndo::default(),
             };
             for &key in keys.iter() {
                 if deadline.expired() {
@@ -1736,7 +1736,6 @@ impl HitTime<'_> {
             ((s - half_width).max(lo), (s + half_width).min(hi))
         };
         let deadline = Deadline::none();
-        let undo = PoseUndo::default();
         let refiner = RowRefiner {
             ctx: self,
             patch,
@@ -1745,7 +1744,7 @@ impl HitTime<'_> {
             tolerance: self.problem.settings.refine_tolerance,
             deadline: &deadline,
             evaluated: Default::default(),
-            undo: &undo,
+            undo: PoseUndo::default(),
         };
         let found = match refiner.feasible(s, key) {
             Some(_) => s,
@@ -1785,7 +1784,6 @@ impl HitTime<'_> {
 struct RefineScratch {
     keys: Vec<Key>,
     values: Vec<KeyValue>,
-    undo: PoseUndo,
 }
 
 /// The impact's quantities at one pose ([`HitTime::pose_impact`]).
@@ -2115,13 +2113,13 @@ struct RowRefiner<'r, 'a> {
     /// The parameters whose feasibility this refiner has evaluated, latest last.
     evaluated: std::cell::RefCell<Evaluated>,
     /// What a run's refinement needs to find its ends again ([`RowRefiner::refine_run`]).
-    undo: &'r PoseUndo,
+    undo: PoseUndo,
 }
 
 /// The evaluated points as they were when a run's refinement began
 /// ([`RowRefiner::refine_run`]): a mark, and the points themselves once an end search in
 /// [`EndMode::PoseFirst`] leaves the refinement's way ([`RowRefiner::close_pose_end`]).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 struct PoseUndo {
     mark: std::cell::Cell<Option<EvaluatedMark>>,
     saved: std::cell::RefCell<Option<Evaluated>>,
@@ -3631,7 +3629,7 @@ mod tests {
                         tolerance,
                         deadline: &Deadline::none(),
                         evaluated: Default::default(),
-                        undo: &PoseUndo::default(),
+                        undo: PoseUndo::default(),
                     };
                     for w in active.windows(2) {
                         for c in w[0].candidates.iter().filter(|c| c.optimum.is_some()) {
