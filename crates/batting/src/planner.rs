@@ -3597,9 +3597,11 @@ mod tests {
         );
     }
 
-    /// A feasible range's end found by the secant steps ([`RowRefiner::find_end`]) brackets a
-    /// change of feasibility within the tolerance, feasible inside and infeasible outside, and
-    /// agrees with a plain bisection of the same bracket to the tolerance. Every feasible
+    /// A feasible range's end found by the secant steps ([`RowRefiner::find_end`]), in either
+    /// [`EndMode`], brackets a change of feasibility within the tolerance (within
+    /// [`END_TOLERANCE_FACTOR`] of it where the pose's end decided it), feasible inside and
+    /// infeasible outside, and agrees with a plain bisection of the same bracket to the
+    /// tolerance. Every feasible
     /// sample next to an infeasible one on every row of the built-in scenarios, at every hit
     /// time of their scans.
     #[test]
@@ -3647,10 +3649,10 @@ mod tests {
                             refiner.undo.restore(&refiner.evaluated);
                             refiner.undo.mark.set(None);
                             let (inside, outside) = (end.inside.0, end.outside);
-                            // Found by the pose, the end is as close as a vanishing width's.
                             if end.by_pose == PoseEnd::Doubtful {
                                 continue; // found again as EndMode::Swing by the refinement
                             }
+                            // Found by the pose, the end is as close as a vanishing width's.
                             let close = if end.by_pose == PoseEnd::Found {
                                 by_pose += 1;
                                 tolerance * END_TOLERANCE_FACTOR
@@ -3661,16 +3663,7 @@ mod tests {
                             assert!(ctx.key_slack(pi, outside, key).is_none(), "{}", b.name);
                             assert!((outside - inside).abs() <= close, "{}", b.name);
                             assert!(end.candidate.is_some_and(|c| c.optimum.is_some()));
-                            // Plain bisection of the sample bracket.
-                            let (mut lo, mut hi) = (w[0].s, w[1].s);
-                            while (hi - lo).abs() > 0.1 * tolerance {
-                                let mid = 0.5 * (lo + hi);
-                                if ctx.key_slack(pi, mid, key).is_some() {
-                                    lo = mid;
-                                } else {
-                                    hi = mid;
-                                }
-                            }
+                            let lo = plain_bisection(&ctx, pi, key, (w[0].s, w[1].s), tolerance);
                             assert!(
                                 (lo - inside).abs() <= 2.0 * tolerance,
                                 "{}: bisection {lo} vs {inside}",
@@ -3686,6 +3679,27 @@ mod tests {
         assert!(ends >= 10, "{ends} ends checked");
         // The polygon's vertex cones end where IK does.
         assert!(by_pose >= 2, "{by_pose} ends found by the pose");
+    }
+
+    /// Plain bisection of `key`'s feasibility on a sample `bracket` (feasible first) to a
+    /// tenth of `tolerance`: its feasible end.
+    fn plain_bisection(
+        ctx: &HitTime,
+        pi: usize,
+        key: Key,
+        bracket: (f64, f64),
+        tolerance: f64,
+    ) -> f64 {
+        let (mut lo, mut hi) = bracket;
+        while (hi - lo).abs() > 0.1 * tolerance {
+            let mid = 0.5 * (lo + hi);
+            if ctx.key_slack(pi, mid, key).is_some() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 
     /// The scan's out-of-time test never settles a pose that IK and the displacement prefilter
