@@ -1294,6 +1294,7 @@ impl<'a> HitTime<'a> {
         {
             return self.frictional_candidates(at, pose, only_root, advance, sink);
         }
+        let arm = &problem.arm;
         let (p, n) = (at.point, at.normal);
         let (ballistic, aero);
         let roots: &[TaskRoot] = match problem.settings.flight {
@@ -1316,90 +1317,57 @@ impl<'a> HitTime<'a> {
         }
         advance(Stage::TaskDirection);
         let impact = self.pose_impact(p, n, &pose);
+        let normal_mobility = impact.normal_mobility;
         for (root_index, root) in roots.iter().enumerate() {
             if only_root.is_some_and(|r| r != root_index) {
                 continue;
             }
-            if !root.is_valid() || impact.normal_mobility <= 0.0 {
+            if !root.is_valid() || normal_mobility <= 0.0 {
                 continue;
             }
             advance(Stage::JointVelocity);
-            if let Some(c) = self.candidate_of_root(at, pose, &impact, (root_index, root), advance)
-            {
-                sink(c);
+            let Some((v_bn, line)) = impact.velocity_line(problem, root) else {
+                continue;
+            };
+            let swing =
+                SwingProblem::from_start(arm, &self.start, pose.theta, line, self.time_available);
+            let (set, cut_last) = swing.feasible_set_ordered(self.form_hint.get());
+            self.form_hint.set(cut_last);
+            let optimum = if set.is_empty() {
+                None
+            } else {
+                let quadratic = EnergyQuadratic::new(
+                    arm,
+                    pose.theta,
+                    line,
+                    problem.gravity,
+                    problem.settings.energy_model,
+                );
+                set.as_slice()
+                    .iter()
+                    .map(|iv| quadratic.minimize(*iv, FEASIBILITY_MARGIN))
+                    .filter(|(x, _)| swing.is_feasible(*x))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+            };
+            if optimum.is_some() {
+                advance(Stage::Feasible);
             }
+            sink(Candidate {
+                patch: at.patch,
+                parameter: at.parameter,
+                branch: at.branch,
+                root: root_index,
+                point: p,
+                normal: n,
+                pose,
+                normal_mobility,
+                task: *root,
+                normal_batting_velocity: v_bn,
+                swing,
+                intervals: set,
+                optimum,
+            });
         }
-    }
-
-    /// The candidate of one valid task root `(index, root)` at a pose with `impact`: its
-    /// velocity line, the exact feasible θ̇₁ set and its minimum-energy state (`advance`d to
-    /// [`Stage::Feasible`] where one exists); `None` where the root gives no velocity line.
-    fn candidate_of_root(
-        &self,
-        at: &Contact,
-        pose: IkSolution,
-        impact: &PoseImpact,
-        (root_index, root): (usize, &TaskRoot),
-        advance: &mut dyn FnMut(Stage),
-    ) -> Option<Candidate> {
-        let problem = self.problem;
-        let (v_bn, line) = impact.velocity_line(problem, root)?;
-        let swing = SwingProblem::from_start(
-            &problem.arm,
-            &self.start,
-            pose.theta,
-            line,
-            self.time_available,
-        );
-        let (set, cut_last) = swing.feasible_set_ordered(self.form_hint.get());
-        self.form_hint.set(cut_last);
-        let optimum = self.least_energy(&pose, line, &swing, &set);
-        if optimum.is_some() {
-            advance(Stage::Feasible);
-        }
-        Some(Candidate {
-            patch: at.patch,
-            parameter: at.parameter,
-            branch: at.branch,
-            root: root_index,
-            point: at.point,
-            normal: at.normal,
-            pose,
-            normal_mobility: impact.normal_mobility,
-            task: *root,
-            normal_batting_velocity: v_bn,
-            swing,
-            intervals: set,
-            optimum,
-        })
-    }
-
-    /// The least-energy `(θ̇₁, energy)` (rad/s, J) over the feasible θ̇₁ set `set` of `swing`
-    /// on velocity line `line` at `pose`, `None` where the set is empty or no interval's
-    /// minimum is feasible; the energy quadratic is built only for a non-empty set.
-    fn least_energy(
-        &self,
-        pose: &IkSolution,
-        line: VelocityLine,
-        swing: &SwingProblem,
-        set: &FeasibleSet,
-    ) -> Option<(f64, f64)> {
-        if set.is_empty() {
-            return None;
-        }
-        let problem = self.problem;
-        let quadratic = EnergyQuadratic::new(
-            &problem.arm,
-            pose.theta,
-            line,
-            problem.gravity,
-            problem.settings.energy_model,
-        );
-        set.as_slice()
-            .iter()
-            .map(|iv| quadratic.minimize(*iv, FEASIBILITY_MARGIN))
-            .filter(|(x, _)| swing.is_feasible(*x))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
     /// What the impact needs of a pose at the contact `(p, n)`: `n̂ᵀWn̂`, the object's normal
