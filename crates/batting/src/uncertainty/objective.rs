@@ -29,7 +29,7 @@ use crate::flight::ObjectState;
 use crate::math::golden_section_max;
 use crate::motion::Interval;
 use crate::planner::{
-    Candidate, HitTime, Infeasibility, Plan, PlanOutcome, Problem, FEASIBILITY_MARGIN,
+    Candidate, HitTime, Infeasibility, Plan, PlanOutcome, Problem, StageCounts, FEASIBILITY_MARGIN,
 };
 use serde::{Deserialize, Serialize};
 
@@ -293,7 +293,9 @@ pub fn plan_with_objective(
     plan_with_objective_ranked(problem, state, now, uncertainty, Ranking::Fast)
 }
 
-/// [`plan_with_objective`] with the θ̇₁ refinement ranked by `ranking`.
+/// [`plan_with_objective`] with the θ̇₁ refinement ranked by `ranking`: the energy plan, then
+/// (unless it already answers the objective) the scan of the planner's samples, the θ̇₁
+/// refinement of the best (for [`Objective::Probability`]) and the threshold check.
 pub fn plan_with_objective_ranked(
     problem: &Problem,
     state: &ObjectState,
@@ -318,70 +320,166 @@ pub fn plan_with_objective_ranked(
             return PlanOutcome::Planned(base_plan);
         }
     }
+    let search = Search {
+        problem: &energy_problem,
+        state,
+        now,
+        uncertainty,
+        accuracy,
+        objective,
+    };
     let counts = base_plan.counts.clone();
-    let mut best = Scored {
+    let base = Scored {
         plan: *base_plan,
         probability: base_probability,
     };
-    let mut best_at: Option<(f64, Candidate, Interval)> = None;
-    let mut best_counts = counts.clone();
-    let mut scanned = 0;
-    let mut in_reach = 0;
-    for h in energy_problem.hit_times(now) {
-        scanned += 1;
-        let ctx = HitTime::new(&energy_problem, state, now, h);
+    let mut scan = scan_samples(&search, base, &counts);
+    if objective == Objective::Probability {
+        refine_theta1_dot(&search, &mut scan, ranking);
+    }
+    conclude(objective, scan, counts)
+}
+
+/// What every stage of the search shares: the energy problem, the object and the scoring.
+struct Search<'a> {
+    /// The problem with [`Objective::Energy`]: the planner whose samples are scored.
+    problem: &'a Problem,
+    /// The object's state at `now`.
+    state: &'a ObjectState,
+    /// The time of `state` (s).
+    now: f64,
+    /// The uncertainty the plans are judged under.
+    uncertainty: &'a Uncertainty,
+    /// How finely candidates are scored ([`search_accuracy`]).
+    accuracy: Accuracy,
+    /// The objective ranking the candidates.
+    objective: Objective,
+}
+
+/// Where the best sampled state lies: the θ̇₁ refinement's start.
+struct SampledAt {
+    /// Its hit time (s).
+    hit_time: f64,
+    /// Its contact.
+    candidate: Candidate,
+    /// Its feasible θ̇₁ interval (rad/s).
+    interval: Interval,
+}
+
+/// The scan of the planner's samples: the best state so far and what was scanned.
+struct Scan {
+    /// The best plan found (the energy plan when no sample beats it).
+    best: Scored,
+    /// Where the best sample lies; `None` when the energy plan is still the best.
+    best_at: Option<SampledAt>,
+    /// The planner's counts at the best sample's hit time.
+    best_counts: StageCounts,
+    /// Hit times scanned.
+    scanned: usize,
+    /// Hit times in reach.
+    in_reach: usize,
+}
+
+/// Score every hit time in reach, every sampled contact with a feasible θ̇₁ set and on each
+/// interval its centre and the minimum-energy θ̇₁ where it lies inside; keep the best against
+/// `base` (whose counts are `counts`).
+fn scan_samples(search: &Search, base: Scored, counts: &StageCounts) -> Scan {
+    let mut scan = Scan {
+        best: base,
+        best_at: None,
+        best_counts: counts.clone(),
+        scanned: 0,
+        in_reach: 0,
+    };
+    for h in search.problem.hit_times(search.now) {
+        scan.scanned += 1;
+        let ctx = HitTime::new(search.problem, search.state, search.now, h);
         if !ctx.in_reach() {
-            if in_reach > 0 {
+            if scan.in_reach > 0 {
                 break;
             }
             continue;
         }
-        in_reach += 1;
+        scan.in_reach += 1;
         let (rows, counts_here) = ctx.sample();
         for c in rows.iter().flatten().flat_map(|(_, cs)| cs.iter()) {
             let Some((optimum, _)) = c.optimum else {
                 continue;
             };
             for iv in &c.intervals {
-                let mut points = [Some(centre(iv)), None];
-                if optimum >= iv.lo && optimum <= iv.hi {
-                    points[1] = Some(optimum);
-                }
-                for x in points.into_iter().flatten() {
-                    if let Some(s) = plan_at(&energy_problem, &ctx, c, x, uncertainty, accuracy) {
-                        if better(objective, &s, &best) {
-                            best = s;
-                            best_at = Some((h, c.clone(), *iv));
-                            best_counts = counts_here.clone();
+                for x in interval_points(iv, optimum).into_iter().flatten() {
+                    let s = plan_at(
+                        search.problem,
+                        &ctx,
+                        c,
+                        x,
+                        search.uncertainty,
+                        search.accuracy,
+                    );
+                    if let Some(s) = s {
+                        if better(search.objective, &s, &scan.best) {
+                            scan.best = s;
+                            scan.best_at = Some(SampledAt {
+                                hit_time: h,
+                                candidate: c.clone(),
+                                interval: *iv,
+                            });
+                            scan.best_counts = counts_here.clone();
                         }
                     }
                 }
             }
         }
     }
-    if objective == Objective::Probability {
-        if let Some((h, c, iv)) = &best_at {
-            let ctx = HitTime::new(&energy_problem, state, now, *h);
-            let score = |x: f64| {
-                let trial = match ranking {
-                    Ranking::Full => plan_at(&energy_problem, &ctx, c, x, uncertainty, accuracy),
-                    Ranking::Fast => plan_scored_by(&energy_problem, &ctx, c, x, |plan| {
-                        linear_score(&energy_problem, plan, uncertainty, accuracy)
-                    }),
-                };
-                trial.map_or(-1.0, |s| s.probability)
-            };
-            let (lo, hi) = (iv.lo + FEASIBILITY_MARGIN, iv.hi - FEASIBILITY_MARGIN);
-            if hi > lo {
-                let x = golden_section_max(score, lo, hi, THETA1_DOT_TOLERANCE);
-                if let Some(s) = plan_at(&energy_problem, &ctx, c, x, uncertainty, accuracy) {
-                    if better(objective, &s, &best) {
-                        best = s;
-                    }
-                }
+    scan
+}
+
+/// The θ̇₁ values tried on interval `iv`: its centre, and `optimum` (the minimum-energy θ̇₁)
+/// where it lies in the interval.
+fn interval_points(iv: &Interval, optimum: f64) -> [Option<f64>; 2] {
+    let mut points = [Some(centre(iv)), None];
+    if optimum >= iv.lo && optimum <= iv.hi {
+        points[1] = Some(optimum);
+    }
+    points
+}
+
+/// Refine the best sample's θ̇₁ by golden section on its interval (trial points ranked by
+/// `ranking`); the point found replaces the best plan only if [`better`] says so in full.
+fn refine_theta1_dot(search: &Search, scan: &mut Scan, ranking: Ranking) {
+    let Some(at) = &scan.best_at else {
+        return;
+    };
+    let (problem, uncertainty, accuracy) = (search.problem, search.uncertainty, search.accuracy);
+    let ctx = HitTime::new(problem, search.state, search.now, at.hit_time);
+    let c = &at.candidate;
+    let score = |x: f64| {
+        let trial = match ranking {
+            Ranking::Full => plan_at(problem, &ctx, c, x, uncertainty, accuracy),
+            Ranking::Fast => plan_scored_by(problem, &ctx, c, x, |plan| {
+                linear_score(problem, plan, uncertainty, accuracy)
+            }),
+        };
+        trial.map_or(-1.0, |s| s.probability)
+    };
+    let (lo, hi) = (
+        at.interval.lo + FEASIBILITY_MARGIN,
+        at.interval.hi - FEASIBILITY_MARGIN,
+    );
+    if hi > lo {
+        let x = golden_section_max(score, lo, hi, THETA1_DOT_TOLERANCE);
+        if let Some(s) = plan_at(problem, &ctx, c, x, uncertainty, accuracy) {
+            if better(search.objective, &s, &scan.best) {
+                scan.best = s;
             }
         }
     }
+}
+
+/// The outcome of the search: for [`Objective::EnergyWithin`] no plan when the best misses
+/// the threshold (with the energy plan's `counts`), else the best plan with its counts.
+fn conclude(objective: Objective, scan: Scan, counts: StageCounts) -> PlanOutcome {
+    let mut best = scan.best;
     if let Objective::EnergyWithin { min_probability } = objective {
         if best.probability < min_probability {
             return PlanOutcome::Infeasible(Infeasibility {
@@ -389,17 +487,17 @@ pub fn plan_with_objective_ranked(
                     "no feasible batting state reaches success probability {min_probability} (the most likely found: {:.4})",
                     best.probability
                 ),
-                hit_times_scanned: scanned,
-                hit_times_in_reach: in_reach,
+                hit_times_scanned: scan.scanned,
+                hit_times_in_reach: scan.in_reach,
                 hit_times_proven_infeasible: 0,
                 hit_times_proven_after_sampling: 0,
                 counts,
             });
         }
     }
-    if best_at.is_some() {
-        best.plan.counts = best_counts;
+    if scan.best_at.is_some() {
+        best.plan.counts = scan.best_counts;
     }
-    best.plan.hit_times_scanned = scanned.max(best.plan.hit_times_scanned);
+    best.plan.hit_times_scanned = scan.scanned.max(best.plan.hit_times_scanned);
     PlanOutcome::Planned(Box::new(best.plan))
 }
