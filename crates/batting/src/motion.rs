@@ -791,7 +791,29 @@ impl Candidates {
         (lo, hi): (f64, f64),
         knots: &mut Knots,
     ) -> Sweep {
-        // Certain signs first: a form positive on a candidate has no root there.
+        let signs = self.drop_negative(poly, v1);
+        if self.len == 0 {
+            return Sweep::Emptied;
+        }
+        if !signs.uncertain {
+            return if signs.dropped {
+                Sweep::Cut
+            } else {
+                Sweep::Unchanged
+            };
+        }
+        let cuts = self.roots_in(poly, v1, (lo, hi), knots);
+        let changed = self.split_at(poly, v1, &cuts.at[..cuts.len]) || signs.dropped;
+        match (self.len, changed) {
+            (0, _) => Sweep::Emptied,
+            (_, true) => Sweep::Cut,
+            _ => Sweep::Unchanged,
+        }
+    }
+
+    /// Certain signs first: drop the candidates on which `poly` is certainly negative (a form
+    /// positive on a candidate has no root there).
+    fn drop_negative(&mut self, poly: &[f64; 4], v1: f64) -> SignPass {
         let mut uncertain = false;
         let mut kept = 0;
         for i in 0..self.len {
@@ -805,34 +827,34 @@ impl Candidates {
         }
         let dropped = kept < self.len;
         self.len = kept;
-        if kept == 0 {
-            return Sweep::Emptied;
-        }
-        if !uncertain {
-            return if dropped {
-                Sweep::Cut
-            } else {
-                Sweep::Unchanged
-            };
-        }
+        SignPass { dropped, uncertain }
+    }
+
+    /// The roots of `poly` on `[lo, hi]` where they may meet a candidate, clamped to `[lo, hi]`,
+    /// ascending; each is also appended to `knots` (while either has room).
+    fn roots_in(&self, poly: &[f64; 4], v1: f64, (lo, hi): (f64, f64), knots: &mut Knots) -> Cuts {
         let roots = crate::math::cubic_roots_in_where(*poly, lo - v1, hi - v1, |a, b| {
             self.meets(a + v1, b + v1)
         });
-        // Ascending, as the roots are.
-        let mut cuts = [0.0; MAX_KNOTS];
-        let mut n_cuts = 0;
+        let mut cuts = Cuts {
+            at: [0.0; MAX_KNOTS],
+            len: 0,
+        };
         for &r in roots.as_slice() {
             let x = (r + v1).clamp(lo, hi);
             if knots.len < MAX_KNOTS {
                 knots.at[knots.len] = x;
                 knots.len += 1;
-                cuts[n_cuts] = x;
-                n_cuts += 1;
+                cuts.at[cuts.len] = x;
+                cuts.len += 1;
             }
         }
-        let cuts = &cuts[..n_cuts];
-        // Split the candidates at the roots; keep the pieces where the form is ≥ 0 (or too
-        // close to zero to tell) at the midpoint.
+        cuts
+    }
+
+    /// Split the candidates at the ascending `cuts`; keep the pieces where the form is ≥ 0 (or
+    /// too close to zero to tell) at the midpoint. Returns whether a piece was removed.
+    fn split_at(&mut self, poly: &[f64; 4], v1: f64, cuts: &[f64]) -> bool {
         let mut next = [(0.0, 0.0); MAX_KNOTS];
         let mut len = 0;
         let mut push = |a: f64, b: f64| match next[..len].last_mut() {
@@ -843,7 +865,7 @@ impl Candidates {
             }
             _ => {}
         };
-        let mut changed = dropped;
+        let mut changed = false;
         for &(a, b) in &self.items[..self.len] {
             let mut start = a;
             for end in cuts
@@ -863,12 +885,23 @@ impl Candidates {
         }
         self.items[..len].copy_from_slice(&next[..len]);
         self.len = len;
-        match (len, changed) {
-            (0, _) => Sweep::Emptied,
-            (_, true) => Sweep::Cut,
-            _ => Sweep::Unchanged,
-        }
+        changed
     }
+}
+
+/// What [`Candidates::drop_negative`] did.
+#[derive(Debug, Clone, Copy)]
+struct SignPass {
+    /// A candidate was dropped.
+    dropped: bool,
+    /// The form's sign was uncertain on a candidate kept.
+    uncertain: bool,
+}
+
+/// A form's roots in the candidate set, clamped and ascending ([`Candidates::roots_in`]).
+struct Cuts {
+    at: [f64; MAX_KNOTS],
+    len: usize,
 }
 
 fn add4(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
