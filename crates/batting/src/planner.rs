@@ -2063,6 +2063,152 @@ struct RunAround<'c> {
     outside: [Option<f64>; 2],
 }
 
+/// What [`RowRefiner::replay_at_end`] knows of the parameter line around one run: where it
+/// is feasible, where infeasible, and the latest points evaluated for real.
+struct ReplayLine<'q, 'r, 'a> {
+    refiner: &'q RowRefiner<'r, 'a>,
+    key: Key,
+    /// The side (0 low, 1 high) whose end holds the run's least energy.
+    side: usize,
+    /// Feasible on `[lo_in, hi_in]` (the run's extent).
+    lo_in: f64,
+    hi_in: f64,
+    /// Infeasible outside `[lo_out, hi_out]` (±∞ where a side is not a range's end).
+    lo_out: f64,
+    hi_out: f64,
+    /// Points evaluated for real (parameter, energy J), the latest REPLAY_MEMORY of them, and
+    /// how many were recorded in all.
+    known: std::cell::RefCell<([(f64, f64); REPLAY_MEMORY], usize)>,
+}
+
+impl<'q, 'r, 'a> ReplayLine<'q, 'r, 'a> {
+    /// The line around `run`, whose end on `side` the replay covers.
+    fn new(refiner: &'q RowRefiner<'r, 'a>, key: Key, run: &RunAround, side: usize) -> Self {
+        // Feasible on [lo_in, hi_in], infeasible outside [lo_out, hi_out].
+        let bounds = |j: usize| match run.outside[j] {
+            Some(out) => (run.sides[j].0, out),
+            None => (
+                run.sides[j].0,
+                run.sides[j].0 + f64::INFINITY * if j == 0 { -1.0 } else { 1.0 },
+            ),
+        };
+        let ((lo_in, lo_out), (hi_in, hi_out)) = (bounds(0), bounds(1));
+        ReplayLine {
+            refiner,
+            key,
+            side,
+            lo_in,
+            hi_in,
+            lo_out,
+            hi_out,
+            known: std::cell::RefCell::new(([(f64::NAN, 0.0); REPLAY_MEMORY], 0_usize)),
+        }
+    }
+
+    /// The energy (J, `+∞` infeasible) at `x`, evaluated unless remembered.
+    fn real(&self, x: f64) -> f64 {
+        let (points, count) = &mut *self.known.borrow_mut();
+        if let Some(&(_, e)) = points.iter().find(|p| p.0 == x) {
+            return e;
+        }
+        let e = energy_of(self.refiner.feasible(x, self.key).as_ref());
+        points[*count % REPLAY_MEMORY] = (x, e);
+        *count += 1;
+        e
+    }
+
+    /// Whether `x` lies in the run.
+    fn in_run(&self, x: f64) -> bool {
+        x >= self.lo_in && x <= self.hi_in
+    }
+
+    /// Whether `key` is feasible at `x`: outside the run the section meets other feasible
+    /// ranges as the refinement would, evaluated, the existence-only predicate first
+    /// ([`HitTime::key_slack`]).
+    fn feasible(&self, x: f64) -> bool {
+        if self.in_run(x) {
+            return true;
+        }
+        let cached = self.known.borrow().0.iter().find(|p| p.0 == x).map(|p| p.1);
+        if let Some(e) = cached {
+            return e.is_finite();
+        }
+        let refiner = self.refiner;
+        if (x <= self.lo_out || x >= self.hi_out)
+            && refiner.ctx.key_slack(refiner.patch, x, self.key).is_none()
+        {
+            let (points, count) = &mut *self.known.borrow_mut();
+            points[*count % REPLAY_MEMORY] = (x, f64::INFINITY);
+            *count += 1;
+            return false;
+        }
+        self.real(x).is_finite()
+    }
+
+    /// The refinement's golden section of the energy over the sample's bracket, most of its
+    /// comparisons decided without evaluating: its answer, and its evaluated points with their
+    /// feasibility as it records them.
+    fn section(&self, run: &RunAround) -> (f64, Evaluated) {
+        let (key, tolerance) = (self.key, self.refiner.tolerance);
+        let section = std::cell::RefCell::new(Evaluated::default());
+        let seen = |x: f64| {
+            let mut section = section.borrow_mut();
+            if !section.at[..section.len].iter().any(|p| p.0 == x) {
+                section.record(x, key, self.feasible(x).then_some(f64::NAN));
+            }
+        };
+        let le = |c: f64, d: f64| {
+            seen(c);
+            seen(d);
+            match (self.feasible(c), self.feasible(d)) {
+                (false, false) | (true, false) => true,
+                (false, true) => false,
+                (true, true) if self.in_run(c) && self.in_run(d) => {
+                    let decided = if self.side == 0 {
+                        (d >= self.lo_in + tolerance).then_some(true)
+                    } else {
+                        (c <= self.hi_in - tolerance).then_some(false)
+                    };
+                    decided.unwrap_or_else(|| self.real(c) <= self.real(d))
+                }
+                (true, true) => self.real(c) <= self.real(d),
+            }
+        };
+        let s_best = golden_section_by(le, run.bracket.0, run.bracket.1, tolerance);
+        (s_best, section.into_inner())
+    }
+
+    /// The refinement's bisection of the end, from the tightest bracket the section's points
+    /// give: the candidate at its feasible answer, if any.
+    fn bisect_end(&self, run: &RunAround, section: &Evaluated) -> Option<Candidate> {
+        let (key, tolerance) = (self.key, self.refiner.tolerance);
+        let s_out = if self.side == 0 {
+            run.bracket.0
+        } else {
+            run.bracket.1
+        };
+        let ((narrow_inside, _), mut out) = section.narrow(key, run.sample.0, s_out);
+        let mut at_inside = run
+            .sample_candidate
+            .filter(|_| narrow_inside == run.sample.0)
+            .cloned();
+        let mut inside = narrow_inside;
+        for _ in 0..MAX_BISECTIONS {
+            let mid = 0.5 * (inside + out);
+            if (out - inside).abs() <= tolerance || mid == inside || mid == out {
+                break;
+            }
+            if self.feasible(mid) {
+                inside = mid;
+                at_inside = None;
+            } else {
+                out = mid;
+            }
+        }
+        at_inside.or_else(|| self.refiner.feasible(inside, key))
+    }
+}
+
 /// A candidate's least energy (J), `+∞` for none or an infeasible one.
 fn energy_of(c: Option<&Candidate>) -> f64 {
     c.and_then(|c| c.optimum.map(|o| o.1))
@@ -2410,13 +2556,30 @@ impl RowRefiner<'_, '_> {
     /// end's, of two feasible points the one nearer the end is the lower unless both lie
     /// within that tolerance. Only the points not so decided, and the two answers, are
     /// evaluated. Offers both answers and returns the side (0 low, 1 high) it covered, or
-    /// `None` where the least energy is not shown to be at exactly one end.
+    /// `None` where the least energy is not shown to be at exactly one end. Stages: the side
+    /// ([`Self::replay_side`]), the section ([`ReplayLine::section`]), the end's bisection
+    /// ([`ReplayLine::bisect_end`]).
     fn replay_at_end(
         &self,
         key: Key,
         run: &RunAround,
         best: &mut Option<Candidate>,
     ) -> Option<usize> {
+        let k = self.replay_side(key, run)?;
+        let line = ReplayLine::new(self, key, run, k);
+        let (s_best, section) = line.section(run);
+        if let Some(c) = self.feasible(s_best, key) {
+            Self::offer(c, best);
+        }
+        if let Some(c) = line.bisect_end(run, &section) {
+            Self::offer(c, best);
+        }
+        Some(k)
+    }
+
+    /// The side (0 low, 1 high) whose end the replay covers: the only side lower than the
+    /// sample, a range's end, the energy a tolerance inside it not below the end's.
+    fn replay_side(&self, key: Key, run: &RunAround) -> Option<usize> {
         let (s, e) = run.sample;
         // Exactly one side lower than the sample, and that side a range's end.
         let mut lower = (0..2).filter(|&k| run.sides[k].1 < e);
@@ -2431,96 +2594,6 @@ impl RowRefiner<'_, '_> {
             || energy_of(self.feasible(probe, key).as_ref()) < end.1
         {
             return None;
-        }
-        // Feasible on [lo_in, hi_in], infeasible outside [lo_out, hi_out].
-        let side = |j: usize| match run.outside[j] {
-            Some(out) => (run.sides[j].0, out),
-            None => (
-                run.sides[j].0,
-                run.sides[j].0 + f64::INFINITY * if j == 0 { -1.0 } else { 1.0 },
-            ),
-        };
-        let ((lo_in, lo_out), (hi_in, hi_out)) = (side(0), side(1));
-        // Points evaluated for real (parameter, energy), the latest REPLAY_MEMORY of them.
-        let known = std::cell::RefCell::new(([(f64::NAN, 0.0); REPLAY_MEMORY], 0_usize));
-        let real = |x: f64| {
-            let (points, count) = &mut *known.borrow_mut();
-            if let Some(&(_, e)) = points.iter().find(|p| p.0 == x) {
-                return e;
-            }
-            let e = energy_of(self.feasible(x, key).as_ref());
-            points[*count % REPLAY_MEMORY] = (x, e);
-            *count += 1;
-            e
-        };
-        let in_run = |x: f64| x >= lo_in && x <= hi_in;
-        // Outside the run the section meets other feasible ranges as the refinement would:
-        // evaluated, the existence-only predicate first ([`HitTime::key_slack`]).
-        let feasible = |x: f64| -> bool {
-            if in_run(x) {
-                return true;
-            }
-            let cached = known.borrow().0.iter().find(|p| p.0 == x).map(|p| p.1);
-            if let Some(e) = cached {
-                return e.is_finite();
-            }
-            if (x <= lo_out || x >= hi_out) && self.ctx.key_slack(self.patch, x, key).is_none() {
-                let (points, count) = &mut *known.borrow_mut();
-                points[*count % REPLAY_MEMORY] = (x, f64::INFINITY);
-                *count += 1;
-                return false;
-            }
-            real(x).is_finite()
-        };
-        // The golden section's evaluated points with their feasibility, as it records them.
-        let section = std::cell::RefCell::new(Evaluated::default());
-        let seen = |x: f64| {
-            let mut section = section.borrow_mut();
-            if !section.at[..section.len].iter().any(|p| p.0 == x) {
-                section.record(x, key, feasible(x).then_some(f64::NAN));
-            }
-        };
-        let le = |c: f64, d: f64| {
-            seen(c);
-            seen(d);
-            match (feasible(c), feasible(d)) {
-                (false, false) | (true, false) => true,
-                (false, true) => false,
-                (true, true) if in_run(c) && in_run(d) => {
-                    let decided = if k == 0 {
-                        (d >= lo_in + self.tolerance).then_some(true)
-                    } else {
-                        (c <= hi_in - self.tolerance).then_some(false)
-                    };
-                    decided.unwrap_or_else(|| real(c) <= real(d))
-                }
-                (true, true) => real(c) <= real(d),
-            }
-        };
-        let s_best = golden_section_by(le, run.bracket.0, run.bracket.1, self.tolerance);
-        if let Some(c) = self.feasible(s_best, key) {
-            Self::offer(c, best);
-        }
-        // Then the bisection of that end, from the tightest bracket the section gave.
-        let section = section.into_inner();
-        let s_out = if k == 0 { run.bracket.0 } else { run.bracket.1 };
-        let ((narrow_inside, _), mut out) = section.narrow(key, s, s_out);
-        let mut at_inside = run.sample_candidate.filter(|_| narrow_inside == s).cloned();
-        let mut inside = narrow_inside;
-        for _ in 0..MAX_BISECTIONS {
-            let mid = 0.5 * (inside + out);
-            if (out - inside).abs() <= self.tolerance || mid == inside || mid == out {
-                break;
-            }
-            if feasible(mid) {
-                inside = mid;
-                at_inside = None;
-            } else {
-                out = mid;
-            }
-        }
-        if let Some(c) = at_inside.or_else(|| self.feasible(inside, key)) {
-            Self::offer(c, best);
         }
         Some(k)
     }
