@@ -225,26 +225,25 @@ fn height_over(
     drag: QuadraticDrag,
     gravity: f64,
 ) -> Pass {
-    let mut s = ObjectState {
-        position: release,
-        angle: 0.0,
-        velocity: Vec2::new(-speed * elevation.cos(), speed * elevation.sin()),
-        angular_velocity: 0.0,
-    };
+    // The centre alone, one `propagate` step at a time (`QuadraticDrag::centre_step`).
+    let (mut p, mut v) = (
+        release,
+        Vec2::new(-speed * elevation.cos(), speed * elevation.sin()),
+    );
     let steps = (3.0 / AIM_STEP) as usize;
     for _ in 0..steps {
-        let next = drag.propagate(&s, AIM_STEP, gravity, AIM_STEP);
-        if next.position.x <= target_x {
-            let w = (s.position.x - target_x) / (s.position.x - next.position.x);
-            return Pass::At(s.position.y + w * (next.position.y - s.position.y));
+        let (next_p, next_v) = drag.centre_step(p, v, gravity, AIM_STEP);
+        if next_p.x <= target_x {
+            let w = (p.x - target_x) / (p.x - next_p.x);
+            return Pass::At(p.y + w * (next_p.y - p.y));
         }
-        if next.position.y < release.y - 10.0 || next.velocity.x >= 0.0 {
+        if next_p.y < release.y - 10.0 || next_v.x >= 0.0 {
             return Pass::Never;
         }
-        if next.position.y < floor && next.velocity.y <= 0.0 {
+        if next_p.y < floor && next_v.y <= 0.0 {
             return Pass::Below;
         }
-        s = next;
+        (p, v) = (next_p, next_v);
     }
     Pass::Never
 }

@@ -74,6 +74,38 @@ impl QuadraticDrag {
     ) -> ObjectState {
         Aerodynamics::from(*self).propagate(state, dt, gravity, max_step)
     }
+
+    /// The centre of mass's position (m) and velocity (m/s) after one step of `h` (s) from
+    /// `position`, `velocity` without spin: bitwise those of
+    /// `propagate(state, h, gravity, h)` (one Runge-Kutta step, or eq. (11) without drag),
+    /// without the step count, the angle and the full state that a shooting loop does not
+    /// use (test `centre_step_is_one_propagate_step_bitwise`).
+    pub fn centre_step(
+        &self,
+        position: Vec2,
+        velocity: Vec2,
+        gravity: f64,
+        h: f64,
+    ) -> (Vec2, Vec2) {
+        let aero = Aerodynamics::from(*self);
+        if aero.drag == 0.0 || !(h >= MIN_STEP) {
+            // propagate's own branches: eq. (11), no step, or (h below MIN_STEP, negative, or
+            // NaN) a step count other than one.
+            let state = ObjectState {
+                position,
+                angle: 0.0,
+                velocity,
+                angular_velocity: 0.0,
+            };
+            let next = aero.propagate(&state, h, gravity, h);
+            return (next.position, next.velocity);
+        }
+        let step = aero.rk4_step(velocity, 0.0, gravity, h);
+        (
+            position + step.position_change,
+            velocity + step.velocity_change,
+        )
+    }
 }
 
 /// Quadratic air drag and Magnus lift on a spinning object in the plane of flight:
@@ -259,6 +291,35 @@ pub fn closest_approach(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn centre_step_is_one_propagate_step_bitwise() {
+        // Drag from none to strong, steps from below MIN_STEP to 10 ms, both signs.
+        for (i, k) in [0.0, 0.05, 0.131, 0.8].into_iter().enumerate() {
+            for (j, h) in [2e-3, 1e-2, 1e-10, -2e-3, 0.0].into_iter().enumerate() {
+                let state = ObjectState {
+                    position: Vec2::new(3.1 - 0.2 * i as f64, 0.7 + 0.1 * j as f64),
+                    angle: 0.0,
+                    velocity: Vec2::new(-6.3 + 0.7 * j as f64, 2.1 - 0.9 * i as f64),
+                    angular_velocity: 0.0,
+                };
+                let drag = QuadraticDrag { coefficient: k };
+                let full = drag.propagate(&state, h, 9.81, h);
+                let (p, v) = drag.centre_step(state.position, state.velocity, 9.81, h);
+                assert_eq!(
+                    [p.x, p.y, v.x, v.y].map(f64::to_bits),
+                    [
+                        full.position.x,
+                        full.position.y,
+                        full.velocity.x,
+                        full.velocity.y
+                    ]
+                    .map(f64::to_bits),
+                    "k = {k}, h = {h}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn paper_ellipse_positions_reproduce_notes_1_1() {
