@@ -88,7 +88,7 @@ impl QuadraticDrag {
         h: f64,
     ) -> (Vec2, Vec2) {
         let aero = Aerodynamics::from(*self);
-        if aero.drag == 0.0 || !(h >= MIN_STEP) {
+        if aero.drag == 0.0 || h.is_nan() || h < MIN_STEP {
             // propagate's own branches: eq. (11), no step, or (h below MIN_STEP, negative, or
             // NaN) a step count other than one.
             let state = ObjectState {
