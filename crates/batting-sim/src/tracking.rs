@@ -422,6 +422,10 @@ pub fn execute<R: rand::Rng + ?Sized>(
     ArmMotion { command, end, kind }
 }
 
+/// A reference's angles, velocities and accelerations (rad, rad/s, rad/s²), as
+/// [`Command::reference`] gives them.
+type Reference = ([f64; 2], [f64; 2], [f64; 2]);
+
 /// The joint trigonometric values the rigid-body terms use, computed once per state.
 struct JointTrig {
     /// `cos θ₂`.
@@ -538,8 +542,20 @@ impl<'a> ComputedTorque<'a> {
     /// The clamped torque (N·m) at time `t` (s) in state `q` (rad), `w` (rad/s), and whether
     /// the clamp changed it.
     fn torque(&self, t: f64, q: [f64; 2], w: [f64; 2], trig: &JointTrig) -> ([f64; 2], bool) {
+        self.torque_to(self.command.reference(t), q, w, trig)
+    }
+
+    /// [`ComputedTorque::torque`] with the reference `(θ_r, θ̇_r, θ̈_r)` (rad, rad/s, rad/s²)
+    /// already evaluated, for stages that share a time.
+    fn torque_to(
+        &self,
+        reference: Reference,
+        q: [f64; 2],
+        w: [f64; 2],
+        trig: &JointTrig,
+    ) -> ([f64; 2], bool) {
         let (kp, kd) = (self.kp, self.kd);
-        let (qr, wr, ar) = self.command.reference(t);
+        let (qr, wr, ar) = reference;
         let a_cmd = v([
             ar[0] + kd[0] * (wr[0] - w[0]) + kp[0] * (qr[0] - q[0]),
             ar[1] + kd[1] * (wr[1] - w[1]) + kp[1] * (qr[1] - q[1]),
@@ -605,6 +621,18 @@ impl ClosedLoop<'_> {
         self.derivative_with(t, q, w, &JointTrig::new(q))
     }
 
+    /// [`ClosedLoop::derivative`] with the reference at its time already evaluated.
+    fn derivative_to(
+        &self,
+        reference: Reference,
+        q: [f64; 2],
+        w: [f64; 2],
+    ) -> ([f64; 2], [f64; 2]) {
+        let trig = JointTrig::new(q);
+        let (tau, _) = self.controller.torque_to(reference, q, w, &trig);
+        (w, self.acceleration(w, tau, &trig))
+    }
+
     /// One classical RK4 step of length `h` (s) from time `t` on `(q, w)`, `trig` being `q`'s.
     /// The end stages are evaluated a hair inside the sub-step, so that at a switch each side
     /// sees its own phase of the reference (swing_state is right-continuous only in the
@@ -612,10 +640,10 @@ impl ClosedLoop<'_> {
     fn rk4(&self, t: f64, q: &mut [f64; 2], w: &mut [f64; 2], h: f64, trig: &JointTrig) {
         let inside = h * 1e-9;
         let (k1q, k1w) = self.derivative_with(t + inside, *q, *w, trig);
-        let (k2q, k2w) =
-            self.derivative(t + h / 2.0, axpy(*q, k1q, h / 2.0), axpy(*w, k1w, h / 2.0));
-        let (k3q, k3w) =
-            self.derivative(t + h / 2.0, axpy(*q, k2q, h / 2.0), axpy(*w, k2w, h / 2.0));
+        // The two midpoint stages share the reference at t + h/2.
+        let mid = self.controller.command.reference(t + h / 2.0);
+        let (k2q, k2w) = self.derivative_to(mid, axpy(*q, k1q, h / 2.0), axpy(*w, k1w, h / 2.0));
+        let (k3q, k3w) = self.derivative_to(mid, axpy(*q, k2q, h / 2.0), axpy(*w, k2w, h / 2.0));
         let (k4q, k4w) = self.derivative(t + h - inside, axpy(*q, k3q, h), axpy(*w, k3w, h));
         for j in 0..2 {
             q[j] += h / 6.0 * (k1q[j] + 2.0 * k2q[j] + 2.0 * k3q[j] + k4q[j]);
