@@ -270,7 +270,9 @@ fn aim(release: Vec2, speed: f64, point: Vec2, drag: QuadraticDrag, gravity: f64
                     return e; // even the flattest throw clears the point
                 };
                 let full = |x: f64| height(x, f64::NEG_INFINITY);
-                let bracket = clearing_bracket(full, point.y, lo, e);
+                // This flight passed the point, so it never stopped early: `full(e)` is
+                // bitwise `Pass::At(h)` (the floor only adds an early exit).
+                let bracket = clearing_bracket(full, point.y, lo, e, Pass::At(h));
                 return replay_bisection(full, point.y, lo, e, bracket);
             }
             _ => below = Some(e),
@@ -292,14 +294,21 @@ fn aim(release: Vec2, speed: f64, point: Vec2, drag: QuadraticDrag, gravity: f64
 /// A bracket `(l, h)` within `[lo, hi]`, at most [`AIM_BRACKET`] wide, of where the flight
 /// starts to clear `y` (`h` clears it, `l` does not), where `hi` clears it and `lo` does not:
 /// Illinois (modified regula falsi) steps on the miss `height − y` while both ends have a
-/// height, a bisection every third step (and whenever an end has none).
-fn clearing_bracket(height: impl Fn(f64) -> Pass, y: f64, lo: f64, hi: f64) -> (f64, f64) {
+/// height, a bisection every third step (and whenever an end has none). `at_hi` is
+/// `height(hi)`, already flown by the caller.
+fn clearing_bracket(
+    height: impl Fn(f64) -> Pass,
+    y: f64,
+    lo: f64,
+    hi: f64,
+    at_hi: Pass,
+) -> (f64, f64) {
     let miss = |p: Pass| match p {
         Pass::At(h) => Some(h - y),
         Pass::Below | Pass::Never => None,
     };
     let (mut lo, mut hi) = (lo, hi);
-    let (mut f_lo, mut f_hi) = (miss(height(lo)), miss(height(hi)));
+    let (mut f_lo, mut f_hi) = (miss(height(lo)), miss(at_hi));
     // Which end the last step kept: Illinois halves the kept end's miss when it repeats.
     let mut kept = 0i8;
     for step in 0..AIM_MAX_STEPS {
