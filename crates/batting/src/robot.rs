@@ -1283,7 +1283,7 @@ struct ForecastInput {
 }
 
 impl ForecastInput {
-    /// The forecast of `plan` ([`crate::uncertainty::forecast`]) for `problem` with the initial
+    /// The forecast of `plan` ([`crate::uncertainty::forecast_in_loop`]) for `problem` with the initial
     /// angles held here, under the uncertainty of [`uncertainty_from`] (`None` if the EKF
     /// cannot predict to the hit time).
     fn run(&self, problem: &Problem, plan: &Plan) -> Option<crate::uncertainty::Forecast> {
@@ -1293,7 +1293,7 @@ impl ForecastInput {
             self.hit_time,
             self.aero,
         )?;
-        let forecast = |p: &Problem| crate::uncertainty::forecast_of_trial(p, plan, &uncertainty);
+        let forecast = |p: &Problem| crate::uncertainty::forecast_in_loop(p, plan, &uncertainty);
         if problem.arm.initial_angles == self.initial_angles {
             forecast(problem)
         } else {

@@ -666,10 +666,11 @@ pub fn forecast_with(
     forecast_by(problem, plan, uncertainty, accuracy, NodeRule::Every)
 }
 
-/// [`forecast`] of a simulated trial's executed plan (`batting::robot`'s loop): a polygon's
-/// angle quadrature by [`NodeRule::ByWeight`], its probabilities within 5e-5 of
-/// [`forecast`]'s (README "Trials throughput"); an ellipse's forecast is [`forecast`]'s.
-pub fn forecast_of_trial(
+/// [`forecast`] as the robot's loop makes it (`batting::robot`, so `batting trials`, `trial`
+/// and `serve` alike): a polygon's angle quadrature by [`NodeRule::ByWeight`], its
+/// probabilities within 5e-5 of [`forecast`]'s (README "Trials throughput"); an ellipse's
+/// forecast is [`forecast`]'s. `batting plan` reports [`forecast`].
+pub fn forecast_in_loop(
     problem: &Problem,
     plan: &Plan,
     uncertainty: &Uncertainty,
